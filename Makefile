@@ -1,0 +1,30 @@
+# The README's quick start is the first two targets.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+
+.PHONY: help demo test test-full lint format bench clean
+
+help:  ## list the targets
+	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-10s %s\n", $$1, $$2}'
+
+demo:  ## plain install, then drive the Khepera through the three rooms (writes results/run/...)
+	$(PYTHON) -m venv $(VENV) && $(BIN)/pip install --quiet . && $(BIN)/hnav run world=three_rooms
+
+test:  ## editable install with the dev extra, then the whole test suite but the slow marks
+	$(PYTHON) -m venv $(VENV) && $(BIN)/pip install --quiet -e ".[dev]" && $(BIN)/pytest -m "not slow"
+
+test-full:  ## every test, paper-scale ones included
+	$(BIN)/pytest
+
+lint:  ## ruff check and format check
+	$(BIN)/ruff check . && $(BIN)/ruff format --check .
+
+format:  ## apply ruff's fixes and formatting
+	$(BIN)/ruff check --fix . && $(BIN)/ruff format .
+
+bench:  ## print the speed figures as JSON lines
+	$(BIN)/python benchmarks/bench_kinematic.py
+
+clean:  ## remove the venv, caches and results
+	rm -rf $(VENV) results .pytest_cache .ruff_cache build dist

@@ -1,0 +1,28 @@
+# Shared defaults for every verb. Each slot below is a folder of conf/: a slot's file holds
+# `name:` (the plugin) and then exactly that plugin's constructor parameters.
+defaults:
+  - sim: kinematic
+  - robot: khepera
+  - runtime: paper
+  - planner: waypoints
+  - reacher: classic
+  - avoider: none
+  - fusion: weighted
+  - _self_
+
+world: three_rooms        # a name from worlds/ (see `hnav worlds list`) or a path to a world file
+seed: 0
+task_name: ???
+
+paths:
+  output_dir: ${hydra:runtime.output_dir}
+
+hydra:
+  job:
+    chdir: false
+    name: ${task_name}
+  run:
+    dir: results/${task_name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: results/${task_name}/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}

@@ -1,0 +1,5 @@
+"""``python -m hybridnav`` runs the ``hnav`` command line."""
+
+from hybridnav.cli import main
+
+main()

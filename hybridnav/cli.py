@@ -1,0 +1,130 @@
+"""``hnav``: the command line (typer owns the verbs; Hydra owns composition and sweeps).
+
+Heavy libraries (Hydra, numba, h5py, matplotlib) are imported inside the verbs, so
+``hnav --help`` starts fast.
+"""
+
+from __future__ import annotations
+
+import sys
+import textwrap
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from hybridnav.errors import EXIT_USER_ERROR, HybridNavError, user_errors
+from hybridnav.resources import data_dir
+
+app = typer.Typer(
+    name="hnav",
+    help="hybridnav: checkpoint planning, EKM target reaching and obstacle avoidance "
+    "(Low, Leow & Ang, 2002).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+worlds_app = typer.Typer(help="List, validate and draw world files.", no_args_is_help=True)
+app.add_typer(worlds_app, name="worlds")
+
+_HYDRA = {"allow_extra_args": True, "ignore_unknown_options": True, "help_option_names": []}
+
+
+@app.command(context_settings=_HYDRA)
+def run(ctx: typer.Context) -> None:
+    """Drive the robot through a world and write trajectory.h5.
+
+    Extra arguments are Hydra overrides, e.g. world=three_rooms seed=3 reacher=classic;
+    add -m to sweep, --cfg job to print the composed config, --help for Hydra's help.
+    """
+    _forward("run", ctx.args)
+
+
+def _forward(verb: str, args: list[str]) -> None:
+    import hydra
+
+    from hybridnav.experiment import tasks
+    from hybridnav.experiment.overrides import check_overrides
+
+    with user_errors():
+        check_overrides(verb, args)
+
+    main = hydra.main(version_base="1.3", config_path=str(data_dir("conf")), config_name=verb)
+    saved, sys.argv = sys.argv, [f"hnav {verb}", *args]  # hydra reads sys.argv (hydra#1964)
+    try:
+        main(tasks.JOBS[verb])()
+    finally:
+        sys.argv = saved
+
+
+@worlds_app.command("list")
+def worlds_list() -> None:
+    """List the shipped worlds."""
+    from hybridnav.world.files import list_worlds, load_world
+
+    with user_errors():
+        for path in list_worlds():
+            world = load_world(path)
+            typer.echo(f"{path.stem:30s} {textwrap.shorten(world.description, 110)}")
+
+
+@worlds_app.command("validate")
+def worlds_validate(
+    files: Annotated[list[str], typer.Argument(help="World files or shipped world names.")],
+) -> None:
+    """Check world files; one line per file, exit code 2 if any is bad."""
+    from hybridnav.world.files import load_world, resolve_world
+
+    failed = False
+    for name in files:
+        try:
+            path = resolve_world(name)
+            world = load_world(path)
+        except HybridNavError as err:
+            failed = True
+            typer.echo(f"hnav: error: {' '.join(str(err).split())}", err=True)
+            continue
+        typer.echo(f"ok: {path} ({world.name})")
+    if failed:
+        raise typer.Exit(EXIT_USER_ERROR)
+
+
+@worlds_app.command("show")
+def worlds_show(
+    file: Annotated[str, typer.Argument(help="A world file or a shipped world name.")],
+    out: Annotated[
+        Path, typer.Option("--out", "-o", help="Image to write (.png, .pdf, .svg).")
+    ] = Path("world.png"),
+) -> None:
+    """Draw a world to scale."""
+    with user_errors():
+        from hybridnav.world.files import load_world, resolve_world
+
+        world = load_world(resolve_world(file))
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from hybridnav.plots.world import draw_world
+
+        width = world.bounds.x_max_m - world.bounds.x_min_m
+        height = world.bounds.y_max_m - world.bounds.y_min_m
+        scale = 8.0 / max(width, height)
+        fig, ax = plt.subplots(figsize=(max(width * scale, 3.0), max(height * scale, 2.5) + 0.6))
+        draw_world(ax, world)
+        ax.set_title(world.name)
+        fig.tight_layout()
+        try:
+            out.parent.mkdir(parents=True, exist_ok=True)
+            fig.savefig(out, dpi=150)
+        except (OSError, ValueError) as err:
+            raise HybridNavError(f"{out}: cannot write the image ({err})") from err
+        finally:
+            plt.close(fig)
+    typer.echo(f"wrote {out}")
+
+
+def main() -> None:
+    """Entry point of the ``hnav`` console script."""
+    app()

@@ -1,0 +1,1 @@
+"""Experiments: configs to objects, tasks behind the CLI verbs, metrics."""

@@ -1,0 +1,85 @@
+"""Check Hydra overrides before Hydra runs, so a typo gets one line and exit code 2.
+
+Hydra reports a bad override over several lines with exit code 1.  We compose the config
+once with the first value of each sweep (cheap: no job runs) and turn what goes wrong into
+a :class:`~hybridnav.errors.HybridNavError` naming the override and the nearest valid key.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from hybridnav.errors import HybridNavError, closest
+from hybridnav.resources import data_dir
+
+_PASS_THROUGH = {"-m", "--multirun"}
+
+
+def _probe(args: list[str]) -> list[str] | None:
+    """The overrides with each sweep cut to its first value; None when only Hydra can tell."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    if any(a.startswith("-") and a not in _PASS_THROUGH for a in args):
+        return None  # --cfg, --help, --info ...: Hydra's own behaviour
+    plain = [a for a in args if a not in _PASS_THROUGH]
+    try:
+        overrides = OverridesParser.create().parse_overrides(plain)
+    except HydraException as err:
+        raise HybridNavError(f"override: {str(err).splitlines()[0]}") from err
+    probe = []
+    for o in overrides:
+        if not o.is_sweep_override():
+            probe.append(o.input_line)
+            continue
+        try:
+            first = next(iter(o.sweep_string_iterator()))
+        except HydraException:
+            continue  # glob() sweeps need the config loader: leave them to Hydra
+        probe.append(f"{o.get_key_element()}={first}")
+    return probe
+
+
+def _keys(cfg: Any, prefix: str = "") -> list[str]:
+    from omegaconf import DictConfig
+
+    keys = []
+    for key in cfg:
+        full = f"{prefix}{key}"
+        keys.append(full)
+        value = cfg._get_node(key)
+        if isinstance(value, DictConfig):
+            keys.extend(_keys(value, f"{full}."))
+    return keys
+
+
+def check_overrides(verb: str, args: list[str]) -> None:
+    """Compose ``verb``'s config with ``args``; raise HybridNavError on the first bad one."""
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import ConfigCompositionException, HydraException, MissingConfigException
+
+    probe = _probe(args)
+    if probe is None:
+        return
+    with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
+        try:
+            compose(verb, overrides=probe)
+        except MissingConfigException as err:
+            group = next((o for o in probe if o.split("=")[0].lstrip("+~") in str(err)), "")
+            options = ", ".join(err.options or [])
+            raise HybridNavError(
+                f"override {group or verb}: no such config option; available: {options}"
+            ) from err
+        except ConfigCompositionException as err:
+            message = str(err).splitlines()[0]
+            parts = message.split("'")
+            if message.startswith("Could not override") and len(parts) >= 3:
+                bad = parts[1]
+                known = _keys(compose(verb, overrides=[]))
+                raise HybridNavError(
+                    f"override {bad}: no such config key{closest(bad, known)}; "
+                    f"add a new key with +{bad}=..."
+                ) from err
+            raise HybridNavError(f"override: {' '.join(str(err).split())}") from err
+        except HydraException as err:
+            raise HybridNavError(f"override: {' '.join(str(err).split())}") from err

@@ -1,0 +1,114 @@
+"""Trajectory files (``trajectory.h5``, schema ``hybridnav.trajectory``): one run, every event.
+
+Layout (documented in the README):
+
+    /            attrs: schema, schema_version, provenance (config_yaml, seed,
+                 hybridnav_version, git_commit, created_utc), world_name, world_source,
+                 world_yaml, outcome, duration_ms, checkpoints_reached, contacts, path_length_m
+    /events      one row per event: t_ms (E,) int64, event (E,) uint8 (attr labels),
+                 pose (E, 3), wheels (E, 2), c_p (E, 2), c_o (E, 2), c (E, 2), ir (E, n_ir),
+                 checkpoint_index (E,) int32, plan_index (E,) int32, contact (E,) bool
+    /plans       t_ms (P,) int64, offset (P + 1,) int64, checkpoints_m (Q, 2): plan i is
+                 checkpoints_m[offset[i]:offset[i + 1]]
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from hybridnav.errors import HybridNavError
+from hybridnav.io.hdf5 import append_rows, create_appendable, open_checked, read_attr, read_dataset
+from hybridnav.runtime.events import EVENT_NAMES
+from hybridnav.runtime.recorder import EventBlock
+from hybridnav.runtime.scheduler import Plan, RunResult
+
+SCHEMA = "hybridnav.trajectory"
+SCHEMA_VERSION = 1
+
+_EVENT_COLUMNS: dict[str, tuple[tuple[int, ...], Any, str]] = {
+    "t_ms": ((), np.int64, "ms"),
+    "event": ((), np.uint8, ""),
+    "pose": ((3,), np.float64, "m, m, rad"),
+    "wheels": ((2,), np.float64, "m/s"),
+    "c_p": ((2,), np.float64, "m/s"),
+    "c_o": ((2,), np.float64, "m/s"),
+    "c": ((2,), np.float64, "m/s"),
+    "checkpoint_index": ((), np.int32, ""),
+    "plan_index": ((), np.int32, ""),
+    "contact": ((), np.bool_, ""),
+}
+
+
+class TrajectoryWriter:
+    """A :class:`~hybridnav.runtime.recorder.Recorder` sink appending blocks to ``/events``."""
+
+    def __init__(self, f: h5py.File, n_ir: int) -> None:
+        group = f.create_group("events")
+        self._datasets = {
+            name: create_appendable(group, name, width, dtype, units)
+            for name, (width, dtype, units) in _EVENT_COLUMNS.items()
+        }
+        self._datasets["ir"] = create_appendable(group, "ir", (n_ir,), np.float64, "reading")
+        self._datasets["event"].attrs["labels"] = EVENT_NAMES
+
+    def __call__(self, block: EventBlock) -> None:
+        """Append one block of event rows."""
+        for name, dataset in self._datasets.items():
+            append_rows(dataset, getattr(block, name))
+
+
+def write_run(f: h5py.File, result: RunResult, world_attrs: Mapping[str, str]) -> None:
+    """Write the plans and the run's outcome into an open trajectory file."""
+    plans = f.create_group("plans")
+    counts = [len(p.checkpoints_m) for p in result.plans]
+    plans.create_dataset("t_ms", data=np.array([p.t_ms for p in result.plans], dtype=np.int64))
+    plans.create_dataset("offset", data=np.concatenate([[0], np.cumsum(counts)]).astype(np.int64))
+    stacked = (
+        np.vstack([p.checkpoints_m for p in result.plans]) if result.plans else np.zeros((0, 2))
+    )
+    plans.create_dataset("checkpoints_m", data=stacked.astype(np.float64))
+    for key, value in world_attrs.items():
+        f.attrs[key] = value
+    f.attrs["outcome"] = result.outcome
+    f.attrs["duration_ms"] = int(result.duration_ms)
+    f.attrs["checkpoints_reached"] = int(result.checkpoints_reached)
+    f.attrs["contacts"] = int(result.contacts)
+    f.attrs["path_length_m"] = float(result.path_length_m)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class TrajectoryRecord:
+    """A trajectory file read back: its attributes, events and plans."""
+
+    attrs: dict[str, Any]
+    events: EventBlock
+    plans: tuple[Plan, ...]
+
+
+def read_trajectory(path: str | Path) -> TrajectoryRecord:
+    """Read a ``trajectory.h5``; any damage gives one line naming the file and the part."""
+    with open_checked(path, SCHEMA, SCHEMA_VERSION) as f:
+        attrs = {key: read_attr(f, key, path) for key in f.attrs}
+        if "events" not in f or "plans" not in f:
+            raise HybridNavError(f"{path}: groups /events and /plans are required")
+        ev = f["events"]
+        columns = {name: read_dataset(ev, name, path) for name in (*_EVENT_COLUMNS, "ir")}
+        lengths = {len(v) for v in columns.values()}
+        if len(lengths) != 1:
+            raise HybridNavError(
+                f"{path}: /events datasets have different lengths {sorted(lengths)}"
+            )
+        pl = f["plans"]
+        t_ms = read_dataset(pl, "t_ms", path)
+        offset = read_dataset(pl, "offset", path)
+        checkpoints = read_dataset(pl, "checkpoints_m", path)
+        plans = tuple(
+            Plan(int(t), checkpoints[offset[i] : offset[i + 1]]) for i, t in enumerate(t_ms)
+        )
+    return TrajectoryRecord(attrs=attrs, events=EventBlock(**columns), plans=plans)

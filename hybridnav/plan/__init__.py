@@ -1,0 +1,1 @@
+"""Planners: the deliberative module, producing checkpoints rather than a full path (§2.1)."""

@@ -1,0 +1,141 @@
+"""Draw a world to scale: walls, doorways, obstacles, the start pose, checkpoints and the goal.
+
+Only the CLI and the plotting commands import this module, so matplotlib stays out of a plain
+``import hybridnav``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from matplotlib.patches import Circle, FancyArrowPatch, Polygon, Rectangle
+
+from hybridnav.world.geometry import polygon_edges
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from hybridnav.world.model import Doorway, MovingObstacle, Obstacle, World
+
+# a Khepera; drawn at true size so the figure shows how tight the doorways are
+ROBOT_RADIUS_M = 0.025
+WALL_COLOR = "0.3"
+CLOSED_DOOR_COLOR = "0.55"
+UNKNOWN_EDGE_COLOR = "tab:red"
+ROBOT_COLOR = "tab:blue"
+
+
+def _door_line(door: Doorway) -> np.ndarray:
+    """The doorway's centre line ``(2, 2)``: through its centre, along its longest edge."""
+    edges = polygon_edges(door.polygon_m)
+    vectors = edges[:, 2:] - edges[:, :2]
+    along = vectors[np.argmax(np.linalg.norm(vectors, axis=1))]
+    half = along / np.linalg.norm(along) * door.width_m / 2.0
+    return np.array([door.center_m - half, door.center_m + half])
+
+
+def _obstacle_patch(obstacle: Obstacle) -> Circle | Polygon:
+    if obstacle.shape == "circle":
+        return Circle(tuple(obstacle.center_m), obstacle.radius_m)
+    return Polygon(obstacle.polygon_m, closed=True)
+
+
+def _style(patch: Circle | Polygon, *, known: bool, present: bool = True) -> None:
+    """Known solids are plain black; unknown ones hatched with a red edge; absent ones outlined."""
+    if not present:
+        patch.set(facecolor="none", edgecolor="black", linestyle=":", linewidth=1.0)
+    elif known:
+        patch.set(facecolor="black", edgecolor="black", linewidth=0.5)
+    else:
+        patch.set(facecolor="white", edgecolor=UNKNOWN_EDGE_COLOR, hatch="////", linewidth=1.0)
+
+
+def _draw_moving(ax: Axes, moving: MovingObstacle) -> None:
+    path = moving.path
+    ax.add_patch(
+        Circle(path.center_m, path.radius_m, fill=False, linestyle=":", edgecolor="0.4", zorder=2)
+    )
+    disc = Circle(tuple(path.position_m(0.0)), moving.radius_m, zorder=3)
+    _style(disc, known=moving.known)
+    ax.add_patch(disc)
+    # an arrow half a lap ahead of the disc, tangent to the path, in the direction of travel
+    sign = 1.0 if path.anticlockwise else -1.0
+    angle = path.phase_rad + np.pi
+    centre = np.asarray(path.center_m)
+    middle = centre + path.radius_m * np.array([np.cos(angle), np.sin(angle)])
+    tangent = sign * np.array([-np.sin(angle), np.cos(angle)]) * path.radius_m * 0.25
+    ax.add_patch(
+        FancyArrowPatch(
+            tuple(middle - tangent),
+            tuple(middle + tangent),
+            arrowstyle="-|>",
+            mutation_scale=10,
+            color="0.4",
+            zorder=2,
+        )
+    )
+
+
+def draw_world(ax: Axes, world: World, *, show_unknown: bool = True) -> Axes:
+    """Draw ``world`` at t = 0 onto ``ax``, to scale, with axis limits at its bounds.
+
+    Args:
+        ax: the axes to draw on.
+        world: the world.
+        show_unknown: also draw the obstacles the planner is not told about.
+
+    Returns:
+        ``ax``, for chaining.
+    """
+    b = world.bounds
+    width_m, height_m = b.x_max_m - b.x_min_m, b.y_max_m - b.y_min_m
+    # not clipped, so the frame is as thick outside the limits as inside
+    frame = Rectangle((b.x_min_m, b.y_min_m), width_m, height_m, fill=False, linewidth=3.0)
+    frame.set(edgecolor="black", clip_on=False, zorder=4)
+    ax.add_patch(frame)
+    for wall in world.walls:
+        ax.add_patch(Polygon(wall.polygon_m, closed=True, facecolor=WALL_COLOR, edgecolor="none"))
+    for door in world.doorways:
+        if door.is_open:
+            line = _door_line(door)
+            ax.plot(line[:, 0], line[:, 1], linestyle="--", linewidth=0.8, color=WALL_COLOR)
+        else:
+            patch = Polygon(door.polygon_m, closed=True)
+            patch.set(facecolor=CLOSED_DOOR_COLOR, edgecolor=WALL_COLOR, linewidth=0.5)
+            ax.add_patch(patch)
+    for obstacle in world.obstacles:
+        if obstacle.known or show_unknown:
+            patch = _obstacle_patch(obstacle)
+            _style(patch, known=obstacle.known, present=obstacle.present)
+            ax.add_patch(patch)
+    for moving in world.moving_obstacles:
+        if moving.known or show_unknown:
+            _draw_moving(ax, moving)
+
+    start = world.start
+    ax.add_patch(
+        Circle(
+            (start.x_m, start.y_m),
+            ROBOT_RADIUS_M,
+            facecolor="white",
+            edgecolor=ROBOT_COLOR,
+            zorder=5,
+        )
+    )
+    tip = start.xy_m + ROBOT_RADIUS_M * np.array(
+        [np.cos(start.heading_rad), np.sin(start.heading_rad)]
+    )
+    ax.plot([start.x_m, tip[0]], [start.y_m, tip[1]], color=ROBOT_COLOR, linewidth=1.5, zorder=6)
+    if len(world.checkpoints_m):
+        points = world.checkpoints_m
+        ax.plot(points[:, 0], points[:, 1], "o", markersize=3, color="tab:green", zorder=5)
+    goal_style = {"markersize": 12, "color": "gold", "markeredgecolor": "black", "zorder": 6}
+    ax.plot(world.goal_m[0], world.goal_m[1], "*", **goal_style)
+
+    ax.set_aspect("equal")
+    ax.set_xlim(b.x_min_m, b.x_max_m)
+    ax.set_ylim(b.y_min_m, b.y_max_m)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    return ax

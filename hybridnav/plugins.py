@@ -1,0 +1,119 @@
+"""Plugin registries: built-ins register by decorator, third parties through entry points.
+
+A config selects a plugin by ``name``; every other key of that config node is a keyword
+parameter of the plugin's constructor.  Nothing here ever imports an arbitrary callable named
+in a config: a name is looked up among registered plugins and the entry points of the slot's
+group, and only the selected entry point is loaded.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+from collections.abc import Callable, Mapping
+from importlib.metadata import entry_points
+from typing import Any, TypeVar
+
+from hybridnav.errors import HybridNavError, closest
+
+T = TypeVar("T")
+
+
+class Registry:
+    """Plugins of one slot (e.g. ``reacher``), found by name.
+
+    Args:
+        slot: the config key the slot lives at, used in error messages.
+        group: the entry-point group third-party packages declare plugins in.
+        builtin_modules: modules whose import registers the built-in plugins; imported on
+            first lookup so that ``hnav --help`` never pays for them.
+    """
+
+    def __init__(self, slot: str, group: str, builtin_modules: tuple[str, ...]) -> None:
+        self.slot = slot
+        self.group = group
+        self._builtin_modules = builtin_modules
+        self._factories: dict[str, Callable[..., Any]] = {}
+        self._builtins_loaded = False
+
+    def register(self, name: str) -> Callable[[T], T]:
+        """Class decorator registering a built-in plugin under ``name``."""
+
+        def decorate(factory: T) -> T:
+            self._factories[name] = factory  # type: ignore[assignment]
+            return factory
+
+        return decorate
+
+    def _load_builtins(self) -> None:
+        if not self._builtins_loaded:
+            self._builtins_loaded = True
+            for module in self._builtin_modules:
+                importlib.import_module(module)
+
+    def _entry_points(self) -> dict[str, Any]:
+        return {ep.name: ep for ep in entry_points(group=self.group)}
+
+    def names(self) -> list[str]:
+        """Every plugin name available in this slot, built-in and third-party."""
+        self._load_builtins()
+        return sorted(set(self._factories) | set(self._entry_points()))
+
+    def factory(self, name: str) -> Callable[..., Any]:
+        """The constructor registered as ``name``; loads only that entry point."""
+        self._load_builtins()
+        if name in self._factories:
+            return self._factories[name]
+        eps = self._entry_points()
+        if name in eps:
+            self._factories[name] = eps[name].load()
+            return self._factories[name]
+        available = ", ".join(self.names())
+        raise HybridNavError(
+            f"{self.slot}.name: unknown {self.slot} '{name}'{closest(name, self.names())}; "
+            f"available: {available}"
+        )
+
+    def create(self, cfg: Mapping[str, Any], where: str | None = None) -> Any:
+        """Build the plugin ``cfg['name']`` with the other keys of ``cfg`` as keyword arguments.
+
+        Args:
+            cfg: a plain mapping (a resolved config node) with a ``name`` key.
+            where: the config path shown in errors; defaults to the slot.
+        """
+        where = where or self.slot
+        params = dict(cfg)
+        if "name" not in params:
+            raise HybridNavError(f"{where}.name: missing; choose one of {', '.join(self.names())}")
+        name = params.pop("name")
+        factory = self.factory(str(name))
+        accepted = constructor_parameters(factory)
+        for key in params:
+            if key not in accepted:
+                raise HybridNavError(
+                    f"{where}.{key}: not a parameter of {self.slot} '{name}'"
+                    f"{closest(key, accepted)}; accepted: {', '.join(accepted) or 'none'}"
+                )
+        try:
+            return factory(**params)
+        except (TypeError, ValueError) as err:
+            raise HybridNavError(f"{where}: {err}") from err
+
+
+def constructor_parameters(factory: Callable[..., Any]) -> list[str]:
+    """Keyword parameters a plugin's constructor accepts (its YAML keys besides ``name``)."""
+    signature = inspect.signature(factory)
+    return [
+        p.name
+        for p in signature.parameters.values()
+        if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and p.name != "self"
+    ]
+
+
+sims = Registry("sim", "hybridnav.sims", ("hybridnav.sim.kinematic",))
+planners = Registry("planner", "hybridnav.planners", ("hybridnav.plan.waypoints",))
+reachers = Registry("reacher", "hybridnav.reachers", ("hybridnav.control.classic",))
+avoiders = Registry("avoider", "hybridnav.avoiders", ("hybridnav.control.avoid",))
+fusions = Registry("fusion", "hybridnav.fusions", ("hybridnav.control.fusion",))
+
+SLOTS: dict[str, Registry] = {r.slot: r for r in (sims, planners, reachers, avoiders, fusions)}

@@ -1,0 +1,93 @@
+"""The small interfaces where plugins meet (structural: nothing inherits them).
+
+A plugin's constructor takes only its own parameters (its YAML keys); the world, the robot
+and random generators arrive through methods.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from hybridnav.robot.spec import RobotSpec
+    from hybridnav.signals import (
+        Checkpoints,
+        FloatArray,
+        Observation,
+        Pose,
+        SensoryInput,
+        WheelSpeeds,
+    )
+    from hybridnav.world.model import World, WorldChange
+
+
+@runtime_checkable
+class Planner(Protocol):
+    """The deliberative module: a short sequence of checkpoints ending at the goal (§2.1)."""
+
+    def plan(self, world: World, start: Pose, goal_xy_m: FloatArray) -> Checkpoints:
+        """Checkpoints ``(K, 2)`` [m] from ``start`` to the goal, planned on ``world`` (known part)."""
+        ...
+
+
+@runtime_checkable
+class TargetReacher(Protocol):
+    """Target reaching: sensory input u_p to a motor command c_p (§2.2)."""
+
+    def command(self, u_p: SensoryInput) -> WheelSpeeds:
+        """c_p for the checkpoint seen at u_p."""
+        ...
+
+
+@runtime_checkable
+class SelfOrganising(Protocol):
+    """A target reacher that learns online from the move it made (§2.3, Eqs. 6-8)."""
+
+    def self_organise(self, v: SensoryInput, c_p: WheelSpeeds) -> None:
+        """Learn that command ``c_p`` produced displacement ``v``."""
+        ...
+
+
+@runtime_checkable
+class ObstacleAvoider(Protocol):
+    """Obstacle avoidance: IR readings u_o to a motor command c_o (§2.4, Eq. 9)."""
+
+    def command(self, u_o: FloatArray) -> WheelSpeeds:
+        """c_o for the ``(n_ir,)`` IR readings u_o."""
+        ...
+
+
+@runtime_checkable
+class Fusion(Protocol):
+    """Command fusion of c_p and c_o into the motor command c (§2.5, Eq. 10)."""
+
+    def fuse(self, c_p: WheelSpeeds, c_o: WheelSpeeds) -> WheelSpeeds:
+        """The command c sent to the wheels."""
+        ...
+
+
+@runtime_checkable
+class SimBackend(Protocol):
+    """A simulator of one robot in one world, advanced in integer milliseconds."""
+
+    substep_ms: int
+
+    def reset(
+        self, world: World, robot: RobotSpec, start: Pose, rng: np.random.Generator
+    ) -> Observation:
+        """Place the robot at ``start`` in ``world`` at t = 0 and observe."""
+        ...
+
+    def advance(self, duration_ms: int, command: WheelSpeeds) -> Observation:
+        """Hold ``command`` for ``duration_ms`` (a multiple of ``substep_ms``) and observe."""
+        ...
+
+    def apply(self, change: WorldChange) -> None:
+        """Apply a timed world change (a doorway closing, an obstacle appearing) now."""
+        ...
+
+    def close(self) -> None:
+        """Release resources; calling it twice is harmless."""
+        ...

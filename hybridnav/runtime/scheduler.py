@@ -1,0 +1,303 @@
+"""Runtime: the paper's asynchronous modules on one event queue (§2.1, §2.5).
+
+Target reaching ticks every ``reach_period_ms`` (1024 ms in the paper), obstacle avoidance
+every ``avoid_period_ms`` (128 ms), the planner at start-up and after every world change.
+Whenever a module emits a command, fusion updates the one motor command the backend holds
+until the next event.  Time is integer milliseconds throughout.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hybridnav.errors import HybridNavError, check_number
+from hybridnav.protocols import (
+    Fusion,
+    ObstacleAvoider,
+    Planner,
+    SelfOrganising,
+    SimBackend,
+    TargetReacher,
+)
+from hybridnav.robot.sensing import sense_checkpoint
+from hybridnav.robot.spec import RobotSpec
+from hybridnav.runtime.events import EventKind, EventQueue
+from hybridnav.runtime.recorder import EventBlock, Recorder
+from hybridnav.signals import STOP, Checkpoints, Observation, Pose, WheelSpeeds, egocentric
+from hybridnav.world.model import World, WorldChange
+
+REACHED = "reached"
+TIMEOUT = "timeout"
+
+
+@dataclass(frozen=True, slots=True)
+class RuntimeSettings:
+    """Module periods and the trial rules.
+
+    Attributes:
+        reach_period_ms: target-reaching servo tick (paper: 1024 ms).
+        avoid_period_ms: obstacle-avoidance tick (paper: 128 ms).
+        checkpoint_tolerance_m: an intermediate checkpoint counts as reached within this.
+        goal_tolerance_m: the goal counts as reached within this (paper: 5 mm).
+        stop_speed_mps: after the goal is reached the run ends once both wheels are slower.
+        learn: call ``self_organise`` on a reacher that can learn, after every move (§2.3).
+    """
+
+    reach_period_ms: int = 1024
+    avoid_period_ms: int = 128
+    checkpoint_tolerance_m: float = 0.02
+    goal_tolerance_m: float = 0.005
+    stop_speed_mps: float = 0.001
+    learn: bool = False
+
+    def check(self, substep_ms: int, world: World | None = None) -> None:
+        """Every period and world-change time must be a positive multiple of the substep."""
+        for name in ("reach_period_ms", "avoid_period_ms"):
+            value = getattr(self, name)
+            check_number(f"runtime.{name}", value, gt=0, integer=True)
+            if value % substep_ms:
+                raise HybridNavError(
+                    f"runtime.{name}={value} is not a multiple of sim.substep_ms={substep_ms}"
+                )
+        for name in ("checkpoint_tolerance_m", "goal_tolerance_m", "stop_speed_mps"):
+            check_number(f"runtime.{name}", getattr(self, name), gt=0)
+        if not isinstance(self.learn, bool):
+            raise HybridNavError(f"runtime.learn: must be true or false, got {self.learn!r}")
+        if world is None:
+            return
+        for i, change in enumerate(world.changes):
+            if change.t_ms % substep_ms:
+                raise HybridNavError(
+                    f"{world.source}: changes[{i}].t_ms={change.t_ms} is not a multiple of "
+                    f"sim.substep_ms={substep_ms}"
+                )
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Plan:
+    """Checkpoints ``(K, 2)`` [m] the planner produced at ``t_ms``."""
+
+    t_ms: int
+    checkpoints_m: Checkpoints
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class RunResult:
+    """How a run ended, and what it recorded.
+
+    Attributes:
+        outcome: ``reached`` (stopped at the goal) or ``timeout``.
+        duration_ms: simulated time at the end.
+        final_pose: the robot's pose at the end.
+        checkpoints_reached: checkpoints passed, the goal included.
+        contacts: number of times the robot came into contact with a surface.
+        path_length_m: distance travelled (sum over recorded events).
+        plans: every plan, in order.
+        events: the event rows, when the recorder kept them in memory.
+    """
+
+    outcome: str
+    duration_ms: int
+    final_pose: Pose
+    checkpoints_reached: int
+    contacts: int
+    path_length_m: float
+    plans: tuple[Plan, ...]
+    events: EventBlock | None = None
+
+
+@dataclass(slots=True)
+class _State:
+    obs: Observation
+    world: World
+    c_p: WheelSpeeds = STOP
+    c_o: WheelSpeeds = STOP
+    motor: WheelSpeeds = STOP
+    plans: list[Plan] = field(default_factory=list)
+    checkpoint_index: int = 0
+    checkpoints_reached: int = 0
+    goal_reached: bool = False
+    last_reach_pose: Pose | None = None
+    contacts: int = 0
+    in_contact: bool = False
+    path_length_m: float = 0.0
+
+
+class Runtime:
+    """Runs the hybrid architecture of Fig. 1 on a simulator backend.
+
+    Args:
+        sim: the simulator backend.
+        planner: produces checkpoints (deliberative module).
+        reacher: produces c_p from the active checkpoint (target reaching).
+        avoider: produces c_o from the IR readings (obstacle avoidance).
+        fusion: combines c_p and c_o into the motor command c (Eq. 10).
+        robot: the robot simulated and sensed.
+        settings: periods and trial rules.
+    """
+
+    def __init__(
+        self,
+        sim: SimBackend,
+        planner: Planner,
+        reacher: TargetReacher,
+        avoider: ObstacleAvoider,
+        fusion: Fusion,
+        robot: RobotSpec,
+        settings: RuntimeSettings | None = None,
+    ) -> None:
+        self.sim = sim
+        self.planner = planner
+        self.reacher = reacher
+        self.avoider = avoider
+        self.fusion = fusion
+        self.robot = robot
+        self.settings = settings or RuntimeSettings()
+        self.settings.check(sim.substep_ms)
+        self._learns = self.settings.learn and isinstance(reacher, SelfOrganising)
+
+    def run(
+        self,
+        world: World,
+        rng: np.random.Generator,
+        horizon_ms: int,
+        recorder: Recorder | None = None,
+        start: Pose | None = None,
+    ) -> RunResult:
+        """Drive from ``start`` (default: the world's) to the world's goal, or until ``horizon_ms``.
+
+        ``rng`` seeds the simulator's and the checkpoint sensing's noise.
+        """
+        self.settings.check(self.sim.substep_ms, world)
+        sim_rng, sense_rng = rng.spawn(2)
+        self._sense_rng = sense_rng
+        keep = recorder is None
+        recorder = recorder or Recorder(self.robot.n_ir)
+        obs = self.sim.reset(world, self.robot, start or world.start, sim_rng)
+        s = _State(obs=obs, world=world)
+        queue = EventQueue()
+        for change in world.changes:
+            queue.push(change.t_ms, EventKind.WORLD, change)
+        queue.push(0, EventKind.PLANNER)
+        queue.push(0, EventKind.REACH)
+        queue.push(0, EventKind.AVOID)
+        now_ms = 0
+        outcome = TIMEOUT
+        while queue:
+            event = queue.pop()
+            if event.t_ms >= horizon_ms:
+                break
+            if event.t_ms > now_ms:
+                self._advance(s, event.t_ms - now_ms)
+                now_ms = event.t_ms
+            self._handle(s, event.kind, event.payload, queue, now_ms)
+            self._record(s, recorder, event.kind)
+            if s.goal_reached and max(abs(s.obs.wheels.left_mps), abs(s.obs.wheels.right_mps)) < (
+                self.settings.stop_speed_mps
+            ):
+                outcome = REACHED
+                break
+        if outcome == TIMEOUT and horizon_ms > now_ms:
+            self._advance(s, horizon_ms - now_ms)
+            now_ms = horizon_ms
+        recorder.flush()
+        return RunResult(
+            outcome=outcome,
+            duration_ms=now_ms,
+            final_pose=s.obs.pose,
+            checkpoints_reached=s.checkpoints_reached,
+            contacts=s.contacts,
+            path_length_m=s.path_length_m,
+            plans=tuple(s.plans),
+            events=recorder.events() if keep else None,
+        )
+
+    # -- event handling -----------------------------------------------------------------------
+
+    def _advance(self, s: _State, duration_ms: int) -> None:
+        before = s.obs.pose
+        s.obs = self.sim.advance(duration_ms, s.motor)
+        s.path_length_m += math.hypot(s.obs.pose.x_m - before.x_m, s.obs.pose.y_m - before.y_m)
+        if s.obs.contact and not s.in_contact:
+            s.contacts += 1
+        s.in_contact = s.obs.contact
+
+    def _handle(
+        self, s: _State, kind: int, payload: object, queue: EventQueue, now_ms: int
+    ) -> None:
+        if kind == EventKind.AVOID:
+            s.c_o = self.avoider.command(s.obs.ir)
+            s.motor = self.fusion.fuse(s.c_p, s.c_o)
+            queue.push(now_ms + self.settings.avoid_period_ms, EventKind.AVOID)
+        elif kind == EventKind.REACH:
+            self._reach(s)
+            s.motor = self.fusion.fuse(s.c_p, s.c_o)
+            queue.push(now_ms + self.settings.reach_period_ms, EventKind.REACH)
+        elif kind == EventKind.PLANNER:
+            checkpoints = self.planner.plan(s.world.known(), s.obs.pose, s.world.goal_m)
+            s.plans.append(Plan(now_ms, np.asarray(checkpoints, dtype=np.float64).reshape(-1, 2)))
+            s.checkpoint_index = 0
+        else:
+            assert isinstance(payload, WorldChange)
+            self.sim.apply(payload)
+            s.world = s.world.apply(payload)
+            queue.push(now_ms, EventKind.PLANNER)
+
+    def _reach(self, s: _State) -> None:
+        """The target-reaching tick: learn from the last move, pick the checkpoint, emit c_p."""
+        pose = s.obs.pose
+        if self._learns and s.last_reach_pose is not None and not s.goal_reached:
+            v = egocentric(s.last_reach_pose, pose.xy_m)
+            self.reacher.self_organise(v, s.c_p)  # type: ignore[attr-defined]
+        s.last_reach_pose = pose
+        if s.goal_reached or not s.plans:
+            s.c_p = STOP
+            return
+        checkpoints = s.plans[-1].checkpoints_m
+        while True:
+            u_p = sense_checkpoint(
+                pose,
+                checkpoints[s.checkpoint_index],
+                self.robot,
+                self._sense_rng.standard_normal(2),
+            )
+            is_goal = s.checkpoint_index == len(checkpoints) - 1
+            tolerance = (
+                self.settings.goal_tolerance_m if is_goal else self.settings.checkpoint_tolerance_m
+            )
+            if u_p.d_m >= tolerance:
+                s.c_p = self.reacher.command(u_p)
+                return
+            s.checkpoints_reached += 1
+            if is_goal:
+                s.goal_reached = True
+                s.c_p = STOP
+                return
+            s.checkpoint_index += 1
+
+    def _record(self, s: _State, recorder: Recorder, kind: int) -> None:
+        o = s.obs
+        recorder.record(
+            (
+                o.t_ms,
+                kind,
+                o.pose.x_m,
+                o.pose.y_m,
+                o.pose.heading_rad,
+                o.wheels.left_mps,
+                o.wheels.right_mps,
+                s.c_p.left_mps,
+                s.c_p.right_mps,
+                s.c_o.left_mps,
+                s.c_o.right_mps,
+                s.motor.left_mps,
+                s.motor.right_mps,
+                s.checkpoint_index,
+                len(s.plans) - 1,
+                o.contact,
+            ),
+            o.ir,
+        )

@@ -1,0 +1,106 @@
+"""Frozen values passed between modules, in the paper's terms.
+
+Units are in the names; runtime time is integer milliseconds.  Angles pass through
+:func:`wrap_angle` so every heading lies in [-pi, pi).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+FloatArray = npt.NDArray[np.float64]
+Checkpoints = FloatArray
+"""``(K, 2)`` checkpoint positions [m], the last one being the goal."""
+
+TWO_PI = 2.0 * math.pi
+
+
+def wrap_angle(angle_rad: Any) -> Any:
+    """Wrap an angle [rad], a float or an array, into [-pi, pi)."""
+    if isinstance(angle_rad, np.ndarray):
+        return (angle_rad + math.pi) % TWO_PI - math.pi
+    return (float(angle_rad) + math.pi) % TWO_PI - math.pi
+
+
+@dataclass(frozen=True, slots=True)
+class Pose:
+    """Robot pose in the world frame: position [m] and heading [rad] in [-pi, pi)."""
+
+    x_m: float
+    y_m: float
+    heading_rad: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "heading_rad", wrap_angle(self.heading_rad))
+
+    @property
+    def xy_m(self) -> FloatArray:
+        """Position as a ``(2,)`` array [m]."""
+        return np.array([self.x_m, self.y_m])
+
+    def as_array(self) -> FloatArray:
+        """``(3,)`` array ``(x_m, y_m, heading_rad)``."""
+        return np.array([self.x_m, self.y_m, self.heading_rad])
+
+
+@dataclass(frozen=True, slots=True)
+class WheelSpeeds:
+    """A motor command c = (v_l, v_r) [m/s] of Eqs. 1, 5, 9 and 10."""
+
+    left_mps: float
+    right_mps: float
+
+    def as_array(self) -> FloatArray:
+        """``(2,)`` array ``(left_mps, right_mps)``."""
+        return np.array([self.left_mps, self.right_mps])
+
+    @classmethod
+    def from_array(cls, c: Any) -> WheelSpeeds:
+        """Build from any length-2 sequence ``(v_l, v_r)`` [m/s]."""
+        return cls(float(c[0]), float(c[1]))
+
+
+STOP = WheelSpeeds(0.0, 0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class SensoryInput:
+    """u_p = (alpha, d): a checkpoint's direction [rad] and distance [m] seen from the robot (§2.2)."""
+
+    alpha_rad: float
+    d_m: float
+
+    def as_array(self) -> FloatArray:
+        """``(2,)`` array ``(alpha_rad, d_m)``."""
+        return np.array([self.alpha_rad, self.d_m])
+
+
+def egocentric(pose: Pose, xy_m: Any) -> SensoryInput:
+    """The point ``xy_m`` as (alpha, d) in the robot's frame at ``pose`` (u_p of §2.2)."""
+    dx = float(xy_m[0]) - pose.x_m
+    dy = float(xy_m[1]) - pose.y_m
+    return SensoryInput(wrap_angle(math.atan2(dy, dx) - pose.heading_rad), math.hypot(dx, dy))
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Observation:
+    """What a module may read at an event.
+
+    Attributes:
+        t_ms: simulated time [ms].
+        pose: the robot's pose.
+        wheels: the wheel speeds the motors actually run at (encoders) [m/s].
+        ir: ``(n_ir,)`` IR proximity readings, 0 (nothing within range) to 1023 (contact); read-only.
+        contact: whether the robot touched a wall or obstacle since the previous observation.
+    """
+
+    t_ms: int
+    pose: Pose
+    wheels: WheelSpeeds
+    ir: FloatArray
+    contact: bool

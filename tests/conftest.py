@@ -1,0 +1,42 @@
+"""Shared fixtures: a headless matplotlib, seeded generators, configs composed from conf/."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import pytest
+
+matplotlib.use("Agg")
+
+from hybridnav.resources import data_dir  # noqa: E402
+
+CONF = data_dir("conf")
+
+
+@pytest.fixture(autouse=True)
+def _close_figures() -> Iterator[None]:
+    yield
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    """A generator with a fixed seed."""
+    return np.random.default_rng(12345)
+
+
+@pytest.fixture
+def compose_cfg(tmp_path: Path) -> Callable[..., object]:
+    """Compose a verb's config from conf/ with overrides; outputs go to ``tmp_path``."""
+    from hydra import compose, initialize_config_dir
+
+    def _compose(verb: str, *overrides: str) -> object:
+        with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+            return compose(verb, overrides=[*overrides, f"paths.output_dir={tmp_path}"])
+
+    return _compose

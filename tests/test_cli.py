@@ -1,0 +1,101 @@
+"""The command line: help, exit codes, one-line errors, lazy imports, a real run."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from hybridnav.cli import app
+from hybridnav.resources import data_dir
+
+runner = CliRunner()
+
+
+def hnav(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "hybridnav", *args], cwd=cwd, capture_output=True, text=True,
+        timeout=300,
+    )
+
+
+def test_help_lists_only_working_verbs() -> None:
+    result = runner.invoke(app, ["--help"])
+    assert result.exit_code == 0
+    for verb in ("run", "worlds"):
+        assert verb in result.output
+    for missing in ("train", "eval", "reproduce", "replay"):
+        assert f" {missing} " not in result.output
+
+
+def test_import_cli_stays_light() -> None:
+    code = (
+        "import sys, hybridnav.cli; "
+        "print(','.join(m for m in ('hydra', 'numba', 'h5py', 'matplotlib', 'pybullet', 'omegaconf')"
+        " if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""
+
+
+def test_worlds_list_shows_every_shipped_world() -> None:
+    result = runner.invoke(app, ["worlds", "list"])
+    assert result.exit_code == 0
+    for path in data_dir("worlds").glob("*.yaml"):
+        assert path.stem in result.output
+
+
+def test_worlds_validate_good_and_bad(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("schema: hybridnav.world\nschema_version: 2\n")
+    result = runner.invoke(app, ["worlds", "validate", "three_rooms", str(bad)])
+    assert result.exit_code == 2
+    assert "ok:" in result.output
+    error_lines = [line for line in result.output.splitlines() if line.startswith("hnav: error:")]
+    assert len(error_lines) == 1
+    assert "bad.yaml" in error_lines[0] and "schema_version" in error_lines[0]
+
+
+def test_worlds_show_draws_a_png(tmp_path: Path) -> None:
+    out = tmp_path / "w.png"
+    result = runner.invoke(app, ["worlds", "show", "three_rooms", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("worl=x", "override worl: no such config key (did you mean 'world'?)"),
+        ("reacher=nope", "override reacher=nope: no such config option; available: classic"),
+        ("world=nowhere", "nowhere: unknown world"),
+        ("runtime.avoid_period_ms=100", "runtime.avoid_period_ms=100 is not a multiple of sim.substep_ms=8"),
+        ("seed=abc", "seed: must be a non-negative integer"),
+    ],
+)
+def test_run_bad_input_is_one_line_and_exit_2(tmp_path: Path, override: str, message: str) -> None:
+    result = hnav("run", override, cwd=tmp_path)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert message in lines[0]
+    assert not (tmp_path / "results").exists() or not list((tmp_path / "results").rglob("*.h5"))
+
+
+def test_run_writes_a_trajectory_and_prints_its_path(tmp_path: Path) -> None:
+    result = hnav("run", "world=three_rooms", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("reached: 3 checkpoint(s)")
+    written = Path(result.stdout.strip().splitlines()[-1].removeprefix("wrote "))
+    assert written.name == "trajectory.h5" and written.is_file()
+    assert written.is_relative_to(tmp_path / "results" / "run")
+
+
+def test_run_cfg_job_prints_the_composed_config(tmp_path: Path) -> None:
+    result = hnav("run", "--cfg", "job", "reacher.heading_gain=0.5", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "heading_gain: 0.5" in result.stdout
+    assert "world: three_rooms" in result.stdout
