@@ -1,5 +1,4 @@
 # The README's quick start is the first two targets.
-PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
@@ -9,10 +8,10 @@ help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-10s %s\n", $$1, $$2}'
 
 demo:  ## plain install, then drive the Khepera through the three rooms (writes results/run/...)
-	$(PYTHON) -m venv $(VENV) && $(BIN)/pip install --quiet . && $(BIN)/hnav run world=three_rooms
+	python3 -m venv .venv && .venv/bin/pip install . && .venv/bin/hnav run world=three_rooms
 
 test:  ## editable install with the dev extra, then the whole test suite but the slow marks
-	$(PYTHON) -m venv $(VENV) && $(BIN)/pip install --quiet -e ".[dev]" && $(BIN)/pytest -m "not slow"
+	python3 -m venv .venv && .venv/bin/pip install -e ".[dev]" && .venv/bin/pytest -m "not slow"
 
 test-full:  ## every test, paper-scale ones included
 	$(BIN)/pytest

@@ -51,8 +51,12 @@ def runtime_loop(world_name: str, runs: int) -> float:
     """The whole runtime (planner, reach, avoid, fusion, recorder) driving to the goal."""
     world = load_world(resolve_world(world_name))
     runtime = Runtime(
-        KinematicBackend(), WaypointsPlanner(), ClassicReacher(), NoAvoider(),
-        WeightedFusion(1.0), RobotSpec(),
+        KinematicBackend(),
+        WaypointsPlanner(),
+        ClassicReacher(),
+        NoAvoider(),
+        WeightedFusion(1.0),
+        RobotSpec(),
     )
     runtime.run(world, np.random.default_rng(0), 2048)
     simulated_ms = 0

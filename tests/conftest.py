@@ -11,7 +11,7 @@ import pytest
 
 matplotlib.use("Agg")
 
-from hybridnav.resources import data_dir  # noqa: E402
+from hybridnav.resources import data_dir
 
 CONF = data_dir("conf")
 

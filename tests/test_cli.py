@@ -17,7 +17,10 @@ runner = CliRunner()
 
 def hnav(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "hybridnav", *args], cwd=cwd, capture_output=True, text=True,
+        [sys.executable, "-m", "hybridnav", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
         timeout=300,
     )
 
@@ -56,7 +59,8 @@ def test_worlds_validate_good_and_bad(tmp_path: Path) -> None:
     assert "ok:" in result.output
     error_lines = [line for line in result.output.splitlines() if line.startswith("hnav: error:")]
     assert len(error_lines) == 1
-    assert "bad.yaml" in error_lines[0] and "schema_version" in error_lines[0]
+    assert "bad.yaml" in error_lines[0]
+    assert "schema_version" in error_lines[0]
 
 
 def test_worlds_show_draws_a_png(tmp_path: Path) -> None:
@@ -72,7 +76,10 @@ def test_worlds_show_draws_a_png(tmp_path: Path) -> None:
         ("worl=x", "override worl: no such config key (did you mean 'world'?)"),
         ("reacher=nope", "override reacher=nope: no such config option; available: classic"),
         ("world=nowhere", "nowhere: unknown world"),
-        ("runtime.avoid_period_ms=100", "runtime.avoid_period_ms=100 is not a multiple of sim.substep_ms=8"),
+        (
+            "runtime.avoid_period_ms=100",
+            "runtime.avoid_period_ms=100 is not a multiple of sim.substep_ms=8",
+        ),
         ("seed=abc", "seed: must be a non-negative integer"),
     ],
 )
@@ -90,7 +97,8 @@ def test_run_writes_a_trajectory_and_prints_its_path(tmp_path: Path) -> None:
     assert result.returncode == 0, result.stderr
     assert result.stdout.startswith("reached: 3 checkpoint(s)")
     written = Path(result.stdout.strip().splitlines()[-1].removeprefix("wrote "))
-    assert written.name == "trajectory.h5" and written.is_file()
+    assert written.name == "trajectory.h5"
+    assert written.is_file()
     assert written.is_relative_to(tmp_path / "results" / "run")
 
 

@@ -62,12 +62,17 @@ def test_robot_and_runtime_presets_build(compose_cfg) -> None:
 
 
 def test_unknown_plugin_lists_the_available_ones() -> None:
-    with pytest.raises(HybridNavError, match=r"unknown reacher 'clasic' \(did you mean 'classic'\?\).*available: classic"):
+    with pytest.raises(
+        HybridNavError,
+        match=r"unknown reacher 'clasic' \(did you mean 'classic'\?\).*available: classic",
+    ):
         SLOTS["reacher"].create({"name": "clasic"})
 
 
 def test_unknown_parameter_names_the_nearest() -> None:
-    with pytest.raises(HybridNavError, match=r"reacher.heading_gian: not a parameter.*did you mean 'heading_gain'"):
+    with pytest.raises(
+        HybridNavError, match=r"reacher.heading_gian: not a parameter.*did you mean 'heading_gain'"
+    ):
         SLOTS["reacher"].create({"name": "classic", "heading_gian": 1.0})
 
 
@@ -100,7 +105,7 @@ class _ThirdPartyPlanner:
     def __init__(self, spacing_m: float = 0.1) -> None:
         self.spacing_m = spacing_m
 
-    def plan(self, world, start, goal_xy_m):  # noqa: ANN001, ANN201
+    def plan(self, world, start, goal_xy_m):
         return goal_xy_m.reshape(1, 2)
 
 

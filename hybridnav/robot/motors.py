@@ -43,5 +43,8 @@ def shape_command(command_mps: float, max_speed_mps: float, resolution_mps: floa
     """What a motor can be told: saturated at c* and rounded to its resolution (0 = none)."""
     value = min(max(command_mps, -max_speed_mps), max_speed_mps)
     if resolution_mps > 0.0:
-        value = round(value / resolution_mps) * resolution_mps
+        steps = round(value / resolution_mps)
+        # rounding must not carry a saturated command past c*: keep the largest step within it
+        limit = math.floor(max_speed_mps / resolution_mps + 1e-9)
+        value = min(max(steps, -limit), limit) * resolution_mps
     return value

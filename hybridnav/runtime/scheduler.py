@@ -237,9 +237,13 @@ class Runtime:
             s.motor = self.fusion.fuse(s.c_p, s.c_o)
             queue.push(now_ms + self.settings.reach_period_ms, EventKind.REACH)
         elif kind == EventKind.PLANNER:
-            checkpoints = self.planner.plan(s.world.known(), s.obs.pose, s.world.goal_m)
-            s.plans.append(Plan(now_ms, np.asarray(checkpoints, dtype=np.float64).reshape(-1, 2)))
-            s.checkpoint_index = 0
+            planned = self.planner.plan(s.world.known(), s.obs.pose, s.world.goal_m)
+            checkpoints = np.asarray(planned, dtype=np.float64).reshape(-1, 2)
+            unchanged = bool(s.plans) and np.array_equal(s.plans[-1].checkpoints_m, checkpoints)
+            s.plans.append(Plan(now_ms, checkpoints))
+            if not unchanged:
+                # a new plan starts from the current pose: its first checkpoint is next
+                s.checkpoint_index = 0
         else:
             assert isinstance(payload, WorldChange)
             self.sim.apply(payload)

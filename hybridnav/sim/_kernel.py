@@ -8,7 +8,9 @@ vectorised numpy reference in :mod:`hybridnav.sim.kinematic`, and a test checks 
 
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -17,6 +19,31 @@ from hybridnav.robot.ir import ir_reading
 from hybridnav.robot.kinematics import drive_step
 from hybridnav.robot.motors import motor_step, shape_command
 
+
+def _drop_stale_cache() -> None:
+    """Delete this module's cached machine code when a model function it compiles in changed.
+
+    numba keys a cached kernel on its own file only, so an edit to ``robot/motors.py`` would
+    otherwise keep running the old compiled ``motor_step`` inside ``step_kernel``.
+    """
+    here = Path(__file__).resolve()
+    robot = here.parents[1] / "robot"
+    sources = [here, robot / "motors.py", robot / "kinematics.py", robot / "ir.py"]
+    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
+    cache = here.parent / "__pycache__"
+    stamp = cache / "_kernel.sources.sha256"
+    try:
+        if stamp.is_file() and stamp.read_text() == digest:
+            return
+        for stale in cache.glob("_kernel.*.nb[ic]"):
+            stale.unlink(missing_ok=True)
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:
+        pass  # a read-only install: numba caches elsewhere, and its sources never change
+
+
+_drop_stale_cache()
 _motor_step = njit(cache=True)(motor_step)
 _shape_command = njit(cache=True)(shape_command)
 _drive_step = njit(cache=True)(drive_step)
@@ -62,7 +89,7 @@ def _nearest(x, y, t_s, segments, circles, moving):
 
 
 @njit(cache=True)
-def _clear(x, y, t_s, radius, segments, circles, moving):  # noqa: ANN001, ANN202
+def _clear(x, y, t_s, radius, segments, circles, moving):
     """Whether a disc of ``radius`` at (x, y) touches nothing: the fast path of every substep.
 
     Squared distances and an early exit; :func:`_nearest` does the full work only on contact.

@@ -24,7 +24,7 @@ from hybridnav.robot.motors import MOTOR_MODELS, motor_step, shape_command
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import FloatArray, Observation, Pose, WheelSpeeds, wrap_angle
 from hybridnav.sim.noise import NoiseRows
-from hybridnav.world.geometry import SolidGeometry, ray_cast, solid_geometry
+from hybridnav.world.geometry import SolidGeometry, inside_solid, ray_cast, solid_geometry
 from hybridnav.world.model import World, WorldChange
 
 _TOL_M = 1e-9
@@ -130,7 +130,14 @@ class KinematicBackend:
         self._t_ms = 0
         self._set_world(world)
         clear = self._nearest(start.x_m, start.y_m, 0.0)[0]
-        if clear < robot.radius_m - _TOL_M:
+        # a centre inside a thick wall (or outside the bounds) can be far from every edge
+        b = world.bounds
+        inside = inside_solid(
+            np.array([start.x_m, start.y_m]),
+            self._geometry,
+            np.array([b.x_min_m, b.y_min_m, b.x_max_m, b.y_max_m]),
+        )[0]
+        if inside or clear < robot.radius_m - _TOL_M:
             raise HybridNavError(
                 f"{world.source}: start: the robot (radius {robot.radius_m} m) at "
                 f"({start.x_m}, {start.y_m}) overlaps a wall or obstacle (clearance {clear:.4f} m)"

@@ -62,7 +62,8 @@ def test_file_layout_is_documented_types(compose_cfg) -> None:
         assert ev["t_ms"].dtype == np.int64
         assert ev["event"].dtype == np.uint8
         assert list(ev["event"].attrs["labels"]) == EVENT_NAMES
-        assert ev["pose"].shape[1] == 3 and ev["ir"].shape[1] == 8
+        assert ev["pose"].shape[1] == 3
+        assert ev["ir"].shape[1] == 8
         assert ev["pose"].maxshape == (None, 3)
         assert ev["pose"].attrs["units"] == "m, m, rad"
 

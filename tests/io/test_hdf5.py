@@ -37,9 +37,13 @@ def test_interrupted_write_leaves_the_old_file_intact(tmp_path: Path) -> None:
     class Boom(Exception):
         pass
 
-    with pytest.raises(Boom), atomic_h5(path, "hybridnav.test", 1, PROV) as f:
-        f.create_dataset("x", data=[2.0])
-        raise Boom
+    def interrupted() -> None:
+        with atomic_h5(path, "hybridnav.test", 1, PROV) as f:
+            f.create_dataset("x", data=[2.0])
+            raise Boom
+
+    with pytest.raises(Boom):
+        interrupted()
     with open_checked(path, "hybridnav.test", 1) as f:
         assert f["x"][0] == 1.0
     assert list(tmp_path.iterdir()) == [path]
@@ -75,9 +79,13 @@ def test_newer_schema_version_is_refused(tmp_path: Path) -> None:
     path = tmp_path / "new.h5"
     with atomic_h5(path, "hybridnav.test", 3, PROV):
         pass
-    with pytest.raises(
-        HybridNavError, match=r"schema hybridnav.test v3 is newer than this hybridnav reads \(v1\)"
-    ), open_checked(path, "hybridnav.test", 1):
+    with (
+        pytest.raises(
+            HybridNavError,
+            match=r"schema hybridnav.test v3 is newer than this hybridnav reads \(v1\)",
+        ),
+        open_checked(path, "hybridnav.test", 1),
+    ):
         pass
 
 
@@ -87,7 +95,7 @@ def test_truncated_file_is_a_user_error(tmp_path: Path) -> None:
         f.create_dataset("x", data=np.arange(100000))
     data = path.read_bytes()
     path.write_bytes(data[: len(data) // 3])
-    with pytest.raises(HybridNavError, match="t.h5"), open_checked(path, "hybridnav.test", 1):
+    with pytest.raises(HybridNavError, match=r"t\.h5"), open_checked(path, "hybridnav.test", 1):
         pass
 
 

@@ -208,7 +208,11 @@ def test_commands_saturate_at_c_star(engine: str) -> None:
 @pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize(
     ("command", "expected"),
-    [((0.0123, -0.0501), (0.016, -0.048)), ((0.5, 0.0039), (0.16, 0.0)), ((-0.0045, 0.101), (-0.008, 0.104))],
+    [
+        ((0.0123, -0.0501), (0.016, -0.048)),
+        ((0.5, 0.0039), (0.16, 0.0)),
+        ((-0.0045, 0.101), (-0.008, 0.104)),
+    ],
 )
 def test_commands_round_to_the_resolution(
     engine: str, command: tuple[float, float], expected: tuple[float, float]
@@ -219,6 +223,16 @@ def test_commands_round_to_the_resolution(
     np.testing.assert_allclose(obs.wheels.as_array(), expected, atol=1e-12)
     shaped = [shape_command(c, C_STAR, 0.008) for c in command]
     np.testing.assert_allclose(obs.wheels.as_array(), shaped, atol=1e-15)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_rounding_never_exceeds_c_star(engine: str) -> None:
+    robot = RobotSpec(
+        noise=False, motor_model="accel", max_wheel_speed_mps=0.15, command_resolution_mps=0.008
+    )
+    sim, _ = start(open_world(), robot=robot, engine=engine)
+    obs = sim.advance(1024, WheelSpeeds(1.0, -0.15))
+    np.testing.assert_allclose(obs.wheels.as_array(), [0.144, -0.144], rtol=1e-12)
 
 
 def test_motor_noise_is_relative_and_seeded() -> None:
@@ -267,7 +281,8 @@ def test_random_commands_never_enter_a_wall(contact: str) -> None:
     _, poses, contacts = random_walk(world, Pose(0.5, 0.35, 0.3), 10_000, seed=1, contact=contact)
     assert_clear(world, poses)
     assert contacts > 0
-    assert poses[:, 0].min() < 0.45 and poses[:, 0].max() > 0.55  # both sides of the wall
+    assert poses[:, 0].min() < 0.45
+    assert poses[:, 0].max() > 0.55
 
 
 def test_random_commands_never_enter_the_moving_obstacle() -> None:
@@ -299,7 +314,8 @@ def test_numba_and_numpy_engines_agree() -> None:
     (a, contact_a), (b, contact_b) = runs["numba"], runs["numpy"]
     np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9)
     assert np.array_equal(contact_a, contact_b)
-    assert contact_a.any() and (a[:, 5:] > 0).any()
+    assert contact_a.any()
+    assert (a[:, 5:] > 0).any()
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -309,8 +325,9 @@ def test_driving_into_a_wall_stops_at_the_surface(engine: str, contact: str) -> 
     sim, _ = start(world, engine=engine, contact=contact)
     obs = sim.advance(4096, WheelSpeeds(0.16, 0.16))
     assert obs.contact
-    assert 0.3 - R - 0.01 <= obs.pose.x_m <= 0.3 - R + 1e-9
-    assert sim.advance(128, WheelSpeeds(-0.1, -0.1)).pose.x_m < obs.pose.x_m
+    # it halts at the last clear substep: at most one substep's move short of the surface
+    assert 0.3 - R - C_STAR * sim.substep_ms / 1000 <= obs.pose.x_m <= 0.3 - R + 1e-9
+    assert sim.advance(1024, WheelSpeeds(-0.1, -0.1)).pose.x_m < obs.pose.x_m - 0.01
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -322,9 +339,13 @@ def test_slide_keeps_the_tangential_move_and_stop_drops_it(engine: str) -> None:
     stop, _ = start(world, pose=pose, engine=engine, contact="stop")
     a = slide.advance(1024, WheelSpeeds(0.1, 0.1))
     b = stop.advance(1024, WheelSpeeds(0.1, 0.1))
-    assert a.contact and b.contact
-    assert a.pose.y_m > 0.05  # slid along the wall
-    assert b.pose.y_m < 0.002
+    assert a.contact
+    assert b.contact
+    # sliding keeps the whole move along the wall's face
+    assert a.pose.y_m == pytest.approx(lag_distance(0.1, 1.024) * math.sin(heading), rel=1e-9)
+    # stopping drops every move that would touch: it never left its heading's line
+    assert b.pose.y_m == pytest.approx((b.pose.x_m - pose.x_m) * math.tan(heading), rel=1e-9)
+    assert b.pose.y_m < 0.001
     assert a.pose.x_m <= 0.3 - R + 1e-9
 
 
@@ -459,7 +480,8 @@ def test_closing_a_doorway_makes_it_solid_for_rays(engine: str) -> None:
     assert not sim.world.doorway("gate").is_open
     # a closed doorway stops the robot too
     obs = sim.advance(2048, WheelSpeeds(0.1, 0.1))
-    assert obs.contact and obs.pose.x_m <= face - R + 1e-9
+    assert obs.contact
+    assert obs.pose.x_m <= face - R + 1e-9
     sim.apply(WorldChange(obs.t_ms, "open", "gate"))
     assert not sim.advance(2048, WheelSpeeds(0.1, 0.1)).contact
     assert sim.advance(0, STOP).pose.x_m > 0.4
@@ -520,7 +542,9 @@ def test_drive_step_straight_spin_and_arc() -> None:
     assert drive_step(0.0, 0.0, 3.0, -0.1, 0.1, 1.0, L)[2] == pytest.approx(3.0 + 0.2 / L)
     # a turn too small for the arc formula still matches it
     near = drive_step(0.0, 0.0, 1.0, 0.1, 0.1 + 1e-12, 1.0, L)
-    assert near == pytest.approx((0.1 * math.cos(1.0), 0.1 * math.sin(1.0), 1.0), abs=1e-12)
+    turn = 1e-12 / L
+    assert near[2] == 1.0 + turn
+    assert near[:2] == pytest.approx((0.1 * math.cos(1.0), 0.1 * math.sin(1.0)), abs=1e-12)
 
 
 def test_shape_command_saturates_and_rounds() -> None:
@@ -531,7 +555,10 @@ def test_shape_command_saturates_and_rounds() -> None:
     assert shape_command(-0.0501, C_STAR, 0.008) == pytest.approx(-0.048)
     assert shape_command(0.0039, C_STAR, 0.008) == 0.0
     assert shape_command(0.2, C_STAR, 0.008) == pytest.approx(0.16)
-    assert shape_command(0.2, 0.15, 0.1) == pytest.approx(0.2)  # saturate, then round
+    # rounding never carries a saturated command past c*
+    assert shape_command(0.2, 0.15, 0.008) == pytest.approx(0.144)
+    assert shape_command(-0.2, 0.15, 0.008) == pytest.approx(-0.144)
+    assert shape_command(0.2, 0.17, 0.1) == pytest.approx(0.1)
 
 
 def test_ir_reading_is_linear_in_distance() -> None:
