@@ -2,7 +2,7 @@
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: help demo test test-full lint format bench clean
+.PHONY: help demo test test-full lint type format bench clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-10s %s\n", $$1, $$2}'
@@ -16,6 +16,9 @@ test:  ## editable install with the dev extra, then the whole test suite but the
 test-full:  ## every test, paper-scale ones included
 	$(BIN)/pytest
 
+type:  ## mypy strict on hybridnav/
+	$(BIN)/mypy
+
 lint:  ## ruff check and format check
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .
 
@@ -23,7 +26,7 @@ format:  ## apply ruff's fixes and formatting
 	$(BIN)/ruff check --fix . && $(BIN)/ruff format .
 
 bench:  ## print the speed figures as JSON lines
-	$(BIN)/python benchmarks/bench_kinematic.py
+	$(BIN)/python benchmarks/bench_kinematic.py && $(BIN)/python benchmarks/bench_cli.py
 
 clean:  ## remove the venv, caches and results
 	rm -rf $(VENV) results .pytest_cache .ruff_cache build dist

@@ -36,7 +36,9 @@ class Pose:
     heading_rad: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "heading_rad", wrap_angle(self.heading_rad))
+        # most headings arrive wrapped already (the backends wrap); skip the work then
+        if not -math.pi <= self.heading_rad < math.pi:
+            object.__setattr__(self, "heading_rad", wrap_angle(self.heading_rad))
 
     @property
     def xy_m(self) -> FloatArray:

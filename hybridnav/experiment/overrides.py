@@ -30,7 +30,7 @@ def _probe(args: list[str]) -> list[str] | None:
     probe = []
     for o in overrides:
         if not o.is_sweep_override():
-            probe.append(o.input_line)
+            probe.append(str(o.input_line))
             continue
         try:
             first = next(iter(o.sweep_string_iterator()))

@@ -106,9 +106,9 @@ def draw_world(ax: Axes, world: World, *, show_unknown: bool = True) -> Axes:
             ax.add_patch(patch)
     for obstacle in world.obstacles:
         if obstacle.known or show_unknown:
-            patch = _obstacle_patch(obstacle)
-            _style(patch, known=obstacle.known, present=obstacle.present)
-            ax.add_patch(patch)
+            shape = _obstacle_patch(obstacle)
+            _style(shape, known=obstacle.known, present=obstacle.present)
+            ax.add_patch(shape)
     for moving in world.moving_obstacles:
         if moving.known or show_unknown:
             _draw_moving(ax, moving)
@@ -130,8 +130,15 @@ def draw_world(ax: Axes, world: World, *, show_unknown: bool = True) -> Axes:
     if len(world.checkpoints_m):
         points = world.checkpoints_m
         ax.plot(points[:, 0], points[:, 1], "o", markersize=3, color="tab:green", zorder=5)
-    goal_style = {"markersize": 12, "color": "gold", "markeredgecolor": "black", "zorder": 6}
-    ax.plot(world.goal_m[0], world.goal_m[1], "*", **goal_style)
+    ax.plot(
+        world.goal_m[0],
+        world.goal_m[1],
+        "*",
+        markersize=12,
+        color="gold",
+        markeredgecolor="black",
+        zorder=6,
+    )
 
     ax.set_aspect("equal")
     ax.set_xlim(b.x_min_m, b.x_max_m)

@@ -357,8 +357,8 @@ def _check_observation(obs: Observation, robot: RobotSpec, where: str) -> None:
 
 
 def _pose_distance(a: Pose, b: Pose) -> float:
-    return max(
-        abs(a.x_m - b.x_m), abs(a.y_m - b.y_m), abs(wrap_angle(a.heading_rad - b.heading_rad))
+    return float(
+        max(abs(a.x_m - b.x_m), abs(a.y_m - b.y_m), abs(wrap_angle(a.heading_rad - b.heading_rad)))
     )
 
 

@@ -275,7 +275,7 @@ class KinematicBackend:
                 pushed = True
                 moved = state[:2] + depth * offset / max(centre, 1e-12)
                 saved, self._moving = self._moving, static
-                clear = self._nearest(*moved, t_s)[0] >= r - _TOL_M
+                clear = self._nearest(float(moved[0]), float(moved[1]), t_s)[0] >= r - _TOL_M
                 self._moving = saved
                 if clear:
                     state[:2] = moved

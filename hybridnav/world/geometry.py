@@ -57,7 +57,9 @@ def solid_geometry(world: World) -> SolidGeometry:
         if not obstacle.present:
             continue
         if obstacle.shape == "circle":
-            circles.append((*map(float, obstacle.center_m), obstacle.radius_m))
+            circles.append(
+                (float(obstacle.center_m[0]), float(obstacle.center_m[1]), obstacle.radius_m)
+            )
             circle_reflect.append(obstacle.ir_reflectance)
         else:
             polygons.append(obstacle.polygon_m)
@@ -82,7 +84,7 @@ def point_segment_distance(points_m: FloatArray, segments: FloatArray) -> FloatA
     ab = segments[None, :, 2:4] - a
     t = np.clip(np.sum((p - a) * ab, axis=-1) / np.maximum(np.sum(ab * ab, axis=-1), _EPS), 0, 1)
     closest = a + t[..., None] * ab
-    return np.linalg.norm(p - closest, axis=-1)
+    return np.asarray(np.linalg.norm(p - closest, axis=-1), dtype=np.float64)
 
 
 def point_in_polygon(points_m: FloatArray, polygon_m: FloatArray) -> FloatArray:
@@ -108,7 +110,7 @@ def clearance(points_m: FloatArray, geometry: SolidGeometry) -> FloatArray:
     if len(geometry.circles):
         centre_dist = np.linalg.norm(points[:, None, :] - geometry.circles[None, :, :2], axis=-1)
         best = np.minimum(best, (centre_dist - geometry.circles[None, :, 2]).min(axis=1))
-    return best
+    return np.asarray(best, dtype=np.float64)
 
 
 def inside_solid(
@@ -127,7 +129,7 @@ def inside_solid(
     if len(geometry.circles):
         centre_dist = np.linalg.norm(points[:, None, :] - geometry.circles[None, :, :2], axis=-1)
         inside |= np.any(centre_dist < geometry.circles[None, :, 2], axis=1)
-    return inside
+    return np.asarray(inside)
 
 
 def ray_segment_distance(
@@ -231,7 +233,8 @@ def box_polygon(center_m: FloatArray, size_m: FloatArray, angle_rad: float = 0.0
     w, h = float(size_m[0]) / 2.0, float(size_m[1]) / 2.0
     corners = np.array([[-w, -h], [w, -h], [w, h], [-w, h]])
     c, s = np.cos(angle_rad), np.sin(angle_rad)
-    return corners @ np.array([[c, s], [-s, c]]) + np.asarray(center_m, dtype=np.float64)
+    rotated = corners @ np.array([[c, s], [-s, c]]) + np.asarray(center_m, dtype=np.float64)
+    return np.asarray(rotated, dtype=np.float64)
 
 
 def thick_segment_polygon(a_m: FloatArray, b_m: FloatArray, thickness_m: float) -> FloatArray:
