@@ -45,4 +45,5 @@ def test_wheel_ships_configs_and_worlds(wheel: Path) -> None:
         assert f"hybridnav/worlds/{world.name}" in names
     assert "hybridnav/conf/__init__.py" in names
     assert "hybridnav/py.typed" in names
+    assert "hybridnav/_commit.txt" in names
     assert any(n.endswith("entry_points.txt") for n in names)

@@ -11,40 +11,28 @@ from typing import Any
 from hybridnav import __version__
 
 
+def _git(*args: str, cwd: Path) -> str:
+    return subprocess.run(
+        ["git", *args], cwd=cwd, capture_output=True, text=True, timeout=5, check=True
+    ).stdout.strip()
+
+
 @lru_cache(maxsize=1)
 def git_commit() -> str:
-    """The checkout's commit (``-dirty`` if it has uncommitted changes), else ``unknown``.
+    """The commit this code came from, ``-dirty`` if it had uncommitted changes.
 
-    An installed wheel has no repository beside it; then the version alone identifies it.
+    A checkout (or editable install) asks git; a wheel carries the commit it was built from;
+    anything else is ``unknown``.
     """
-    package_dir = Path(__file__).resolve().parents[1]
+    checkout = Path(__file__).resolve().parents[2]
+    stamp = checkout / "hybridnav" / "_commit.txt"  # written into wheels by hatch_build.py
+    if stamp.is_file():
+        return stamp.read_text().strip() or "unknown"
     try:
-        top = subprocess.run(
-            ["git", "rev-parse", "--show-toplevel"],
-            cwd=package_dir,
-            capture_output=True,
-            text=True,
-            timeout=5,
-            check=True,
-        ).stdout.strip()
-        if Path(top).resolve() != package_dir.parent:
+        if Path(_git("rev-parse", "--show-toplevel", cwd=checkout)).resolve() != checkout:
             return "unknown"
-        sha = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            cwd=top,
-            capture_output=True,
-            text=True,
-            timeout=5,
-            check=True,
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=top,
-            capture_output=True,
-            text=True,
-            timeout=5,
-            check=True,
-        ).stdout.strip()
+        sha = _git("rev-parse", "HEAD", cwd=checkout)
+        dirty = _git("status", "--porcelain", "--untracked-files=no", cwd=checkout)
     except (OSError, subprocess.SubprocessError):
         return "unknown"
     return f"{sha}-dirty" if dirty else sha
