@@ -35,7 +35,8 @@ class CustomBuildHook(BuildHookInterface):  # type: ignore[misc]
     """Adds ``hybridnav/_commit.txt`` to the wheel."""
 
     def initialize(self, version: str, build_data: dict[str, Any]) -> None:
-        del version
+        if version == "editable":
+            return  # an editable install runs from the checkout, and git answers there
         stamp = Path(tempfile.mkdtemp()) / "_commit.txt"
         stamp.write_text(_commit(self.root) + "\n")
         build_data["force_include"][str(stamp)] = "hybridnav/_commit.txt"

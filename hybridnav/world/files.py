@@ -7,9 +7,7 @@ this code.
 
 from __future__ import annotations
 
-import math
-import re
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, cast
 
@@ -39,6 +37,7 @@ from hybridnav.world.model import (
     World,
     WorldChange,
 )
+from hybridnav.world.reader import REQUIRED, FieldReader, StrictLoader, show
 
 SCHEMA = "hybridnav.world"
 SCHEMA_VERSION = 1
@@ -60,187 +59,17 @@ _ALL_OBSTACLE_KEYS = tuple(
 )
 _PATH_KEYS = ("shape", "center_m", "radius_m", "angular_speed_rad_s", "direction", "phase_rad")
 _CHANGE_TARGET = {"close": "doorway", "open": "doorway", "add": "obstacle", "remove": "obstacle"}
-_REQUIRED: Any = object()
 _TINY = 1e-12
 
 
-class _Loader(yaml.SafeLoader):
-    """Safe YAML that rejects duplicate keys and reads ``1e-3`` as a number, not a string."""
-
-
-def _unique_mapping(loader: _Loader, node: yaml.MappingNode) -> dict[Any, Any]:
-    seen: set[Any] = set()
-    for key_node, _ in node.value:
-        if key_node.tag == "tag:yaml.org,2002:merge":
-            continue  # `<<: *defaults` keys may be overridden on purpose
-        key = loader.construct_object(key_node)
-        # a second `walls:` would otherwise silently replace the first
-        if isinstance(key, str) and key in seen:
-            raise yaml.MarkedYAMLError(
-                problem=f"duplicate key {key!r}", problem_mark=key_node.start_mark
-            )
-        if isinstance(key, str):
-            seen.add(key)
-    return loader.construct_mapping(node)
-
-
-_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
-# YAML 1.1 needs a dot in a float; SI files are full of 1e-3
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
-
-
-def _show(value: Any) -> str:
-    """A value as the user wrote it, short enough for a one-line message."""
-    if value is None:
-        text = "null"
-    elif isinstance(value, bool):
-        text = "true" if value else "false"
-    elif isinstance(value, float | np.floating):
-        text = repr(float(value))
-    elif isinstance(value, str):
-        text = repr(value)
-    elif isinstance(value, Mapping):
-        text = "a mapping"
-    elif isinstance(value, list | tuple | np.ndarray):
-        text = "[" + ", ".join(_show(v) for v in value) + "]"
-    else:
-        text = str(value)
-    return text if len(text) <= 80 else text[:77] + "..."
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
-class _Reader:
-    """One mapping of a world file, with the field path that prefixes its error messages."""
-
-    def __init__(self, data: Any, path: str, source: str) -> None:
-        self.path, self.source = path, source
-        if not isinstance(data, Mapping):
-            raise self.error(f"expected a mapping, got {_show(data)}")
-        self.data: Mapping[Any, Any] = data
-
-    def __contains__(self, key: str) -> bool:
-        return key in self.data
-
-    def field(self, key: str | None) -> str:
-        """The field path of ``key`` (of this mapping itself for ``None``)."""
-        if key is None:
-            return self.path or "top level"
-        return f"{self.path}.{key}" if self.path else key
-
-    def error(self, message: str, key: str | None = None) -> HybridNavError:
-        """The one-line error for ``key``."""
-        return HybridNavError(f"{self.source}: {self.field(key)}: {message}")
-
-    def check_keys(self, allowed: Iterable[str], kind: str = "") -> None:
-        """Reject keys outside ``allowed``; ``kind`` says whose keys they are (e.g. a box)."""
-        allowed = tuple(allowed)
-        for key in self.data:
-            if key not in allowed:
-                if kind:
-                    raise self.error(f"not used by {kind} (it takes {', '.join(allowed)})", key)
-                hint = closest(str(key), allowed) or f" (expected one of {', '.join(allowed)})"
-                raise self.error(f"unknown key{hint}", str(key))
-
-    def _get(self, key: str, default: Any, expected: str, ok: Callable[[Any], bool]) -> Any:
-        """The value at ``key`` if ``ok`` accepts it, else ``default`` if the key is absent."""
-        if key not in self.data:
-            if default is _REQUIRED:
-                raise self.error(f"missing required field (expected {expected})", key)
-            return default
-        value = self.data[key]
-        if not ok(value):
-            raise self.error(f"expected {expected}, got {_show(value)}", key)
-        return value
-
-    def number(
-        self, key: str, default: Any = _REQUIRED, *, positive: bool = False, unit: bool = False
-    ) -> float:
-        """A finite number; ``positive``: > 0; ``unit``: in (0, 1] (a reflectance)."""
-        expected = "a reflectance in (0, 1]" if unit else "a finite number"
-        expected += " > 0" if positive and not unit else ""
-        low = 0.0 if positive or unit else -math.inf
-        high = 1.0 if unit else math.inf
-
-        def ok(v: Any) -> bool:
-            return _is_number(v) and math.isfinite(v) and low < v <= high
-
-        return float(self._get(key, default, expected, ok))
-
-    def integer(self, key: str, default: Any = _REQUIRED, *, expected: str = "an integer") -> int:
-        """An integer (not a float, not a boolean)."""
-        return int(self._get(key, default, expected, lambda v: type(v) is int))
-
-    def boolean(self, key: str, default: Any = _REQUIRED) -> bool:
-        """``true`` or ``false``."""
-        return bool(self._get(key, default, "true or false", lambda v: isinstance(v, bool)))
-
-    def string(self, key: str, default: Any = _REQUIRED) -> str:
-        """A non-empty string."""
-        return str(self._get(key, default, "a non-empty string", _is_text))
-
-    def choice(self, key: str, choices: tuple[str, ...], default: Any = _REQUIRED) -> str:
-        """One of ``choices`` (the message suggests the nearest)."""
-        expected = "one of " + ", ".join(repr(c) for c in choices)
-        value = self._get(key, default, expected, lambda v: True)
-        if value not in choices:
-            hint = closest(str(value), choices)
-            raise self.error(f"expected {expected}, got {_show(value)}{hint}", key)
-        return str(value)
-
-    def point(self, key: str, default: Any = _REQUIRED, *, positive: bool = False) -> FloatArray:
-        """Exactly two finite numbers ``[x, y]`` (each > 0 for a ``positive`` size)."""
-        expected = "a size [w, h] of 2 finite numbers > 0" if positive else "a point [x, y]"
-        expected += "" if positive else " of 2 finite numbers"
-        value = self._get(key, default, expected, lambda v: _is_point(v, positive))
-        return np.asarray(value, dtype=np.float64).reshape(2)
-
-    def points(self, key: str, default: Any = _REQUIRED, *, minimum: int = 0) -> FloatArray:
-        """A list of at least ``minimum`` points ``[[x, y], ...]``, as ``(N, 2)``."""
-
-        def ok(v: Any) -> bool:
-            return isinstance(v, list) and len(v) >= minimum and all(_is_point(p) for p in v)
-
-        expected = f"a list of at least {minimum} points [x, y]" if minimum else "a list of points"
-        return np.asarray(self._get(key, default, expected, ok), dtype=np.float64).reshape(-1, 2)
-
-    def child(self, key: str) -> _Reader:
-        """The required mapping at ``key``."""
-        value = self._get(key, _REQUIRED, "a mapping", lambda v: True)
-        return _Reader(value, self.field(key), self.source)
-
-    def items(self, key: str) -> list[_Reader]:
-        """The optional list of mappings at ``key`` (absent or null: none)."""
-        value = self._get(key, [], "a list", lambda v: v is None or isinstance(v, list)) or []
-        return [_Reader(v, f"{self.field(key)}[{i}]", self.source) for i, v in enumerate(value)]
-
-
-def _is_text(value: Any) -> bool:
-    return isinstance(value, str) and value != ""
-
-
-def _is_point(value: Any, positive: bool = False) -> bool:
-    return (
-        isinstance(value, list | tuple)
-        and len(value) == 2
-        and all(_is_number(v) and math.isfinite(v) and (v > 0 or not positive) for v in value)
-    )
-
-
-def _segment(r: _Reader) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _segment(r: FieldReader) -> tuple[FloatArray, FloatArray, FloatArray]:
     a, b = r.point("from_m"), r.point("to_m")
     if np.linalg.norm(b - a) < _TINY:
-        raise r.error(f"expected a point other than from_m, got {_show(b)} (zero length)", "to_m")
+        raise r.error(f"expected a point other than from_m, got {show(b)} (zero length)", "to_m")
     return a, b, thick_segment_polygon(a, b, r.number("thickness_m", positive=True))
 
 
-def _wall(r: _Reader, reflectance: float) -> Wall:
+def _wall(r: FieldReader, reflectance: float) -> Wall:
     r.check_keys(dict.fromkeys(_SEGMENT_KEYS + _BOX_KEYS))
     if "from_m" in r or "to_m" in r:
         r.check_keys(_SEGMENT_KEYS, "a segment wall")
@@ -255,7 +84,7 @@ def _wall(r: _Reader, reflectance: float) -> Wall:
     return Wall(polygon, r.number("ir_reflectance", reflectance, unit=True))
 
 
-def _doorway(r: _Reader, reflectance: float) -> Doorway:
+def _doorway(r: FieldReader, reflectance: float) -> Doorway:
     r.check_keys(("name", "open", *_SEGMENT_KEYS))
     a, b, polygon = _segment(r)
     return Doorway(
@@ -268,17 +97,17 @@ def _doorway(r: _Reader, reflectance: float) -> Doorway:
     )
 
 
-def _polygon(r: _Reader) -> FloatArray:
+def _polygon(r: FieldReader) -> FloatArray:
     polygon = r.points("points_m", minimum=3)
     if polygon_self_intersects(polygon):
-        raise r.error(f"expected a simple polygon, got {_show(polygon)} (edges cross)", "points_m")
+        raise r.error(f"expected a simple polygon, got {show(polygon)} (edges cross)", "points_m")
     area = signed_area(polygon)
     if abs(area) < _TINY:
-        raise r.error(f"expected a polygon with an area, got {_show(polygon)}", "points_m")
+        raise r.error(f"expected a polygon with an area, got {show(polygon)}", "points_m")
     return polygon if area > 0 else polygon[::-1].copy()
 
 
-def _obstacle(r: _Reader, index: int, reflectance: float) -> Obstacle:
+def _obstacle(r: FieldReader, index: int, reflectance: float) -> Obstacle:
     r.check_keys(_ALL_OBSTACLE_KEYS)
     shape = r.choice("shape", tuple(_SHAPE_KEYS))
     r.check_keys(_OBSTACLE_KEYS + _SHAPE_KEYS[shape], f"a {shape} obstacle")
@@ -306,7 +135,7 @@ def _obstacle(r: _Reader, index: int, reflectance: float) -> Obstacle:
     return Obstacle(shape="polygon", center_m=center, polygon_m=polygon, **common)
 
 
-def _moving(r: _Reader, index: int, reflectance: float) -> MovingObstacle:
+def _moving(r: FieldReader, index: int, reflectance: float) -> MovingObstacle:
     r.check_keys(("name", "radius_m", "known", "ir_reflectance", "path"))
     p = r.child("path")
     p.check_keys(_PATH_KEYS)
@@ -314,7 +143,7 @@ def _moving(r: _Reader, index: int, reflectance: float) -> MovingObstacle:
     speed = p.number("angular_speed_rad_s")
     if speed <= 0:
         hint = "0 would never move" if speed == 0 else "use direction: clockwise to reverse"
-        raise p.error(f"expected a number > 0, got {_show(speed)} ({hint})", "angular_speed_rad_s")
+        raise p.error(f"expected a number > 0, got {show(speed)} ({hint})", "angular_speed_rad_s")
     center = p.point("center_m")
     path = CircularPath(
         center_m=(float(center[0]), float(center[1])),
@@ -333,7 +162,7 @@ def _moving(r: _Reader, index: int, reflectance: float) -> MovingObstacle:
     )
 
 
-def _change(r: _Reader, doorways: list[str], obstacles: list[str]) -> WorldChange:
+def _change(r: FieldReader, doorways: list[str], obstacles: list[str]) -> WorldChange:
     r.check_keys(("t_ms", "action", "doorway", "obstacle"))
     t_ms = r.integer("t_ms", expected="an integer >= 0 (milliseconds)")
     if t_ms < 0:
@@ -349,7 +178,7 @@ def _change(r: _Reader, doorways: list[str], obstacles: list[str]) -> WorldChang
     return WorldChange(t_ms=t_ms, action=cast(ChangeAction, action), target=target)
 
 
-def _check_unique(readers: list[_Reader], names: list[str], seen: dict[str, str]) -> None:
+def _check_unique(readers: list[FieldReader], names: list[str], seen: dict[str, str]) -> None:
     for reader, name in zip(readers, names, strict=True):
         if name in seen:
             raise reader.error(f"expected a unique name, got {name!r} again ({seen[name]})", "name")
@@ -381,10 +210,10 @@ def _check_free(world: World) -> None:
     for where, xy in places:
         prefix = f"{world.source}: {where}: expected a point"
         if not b.contains(xy):
-            raise HybridNavError(f"{prefix} inside bounds_m, got {_show(xy)}")
+            raise HybridNavError(f"{prefix} inside bounds_m, got {show(xy)}")
         if inside_solid(xy, geometry, np.array([b.x_min_m, b.y_min_m, b.x_max_m, b.y_max_m]))[0]:
             raise HybridNavError(
-                f"{prefix} in free space, got {_show(xy)} inside {_solid_at(world, xy)}"
+                f"{prefix} in free space, got {show(xy)} inside {_solid_at(world, xy)}"
             )
 
 
@@ -403,8 +232,8 @@ def world_from_dict(data: Mapping[str, Any], source: str = "<memory>") -> World:
     """
     if data is None:
         raise HybridNavError(f"{source}: top level: expected a mapping, got an empty file")
-    top = _Reader(data, "", source)
-    top._get("schema", _REQUIRED, repr(SCHEMA), lambda v: v == SCHEMA)
+    top = FieldReader(data, "", source)
+    top._get("schema", REQUIRED, repr(SCHEMA), lambda v: v == SCHEMA)
     version = top.integer("schema_version", expected=str(SCHEMA_VERSION))
     if version != SCHEMA_VERSION:
         raise HybridNavError(
@@ -476,7 +305,9 @@ def load_world(path: str | Path) -> World:
         reason = getattr(err, "strerror", None) or str(err)
         raise HybridNavError(f"{source}: cannot read the world file ({reason})") from None
     try:
-        data = yaml.load(text, Loader=_Loader)  # _Loader is a SafeLoader: no arbitrary objects
+        data = yaml.load(
+            text, Loader=StrictLoader
+        )  # StrictLoader is a SafeLoader: no arbitrary objects
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else "top level"
