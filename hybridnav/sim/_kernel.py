@@ -18,6 +18,20 @@ from numba import njit
 from hybridnav.robot.ir import ir_reading
 from hybridnav.robot.kinematics import drive_step
 from hybridnav.robot.motors import motor_step, shape_command
+from hybridnav.sim.params import (
+    P_ACCEL,
+    P_IR_MAX,
+    P_IR_NOISE,
+    P_IR_RANGE,
+    P_MAX_SPEED,
+    P_MOTOR_MODEL,
+    P_MOTOR_NOISE,
+    P_RADIUS,
+    P_RESOLUTION,
+    P_SLIDE,
+    P_TAU,
+    P_WHEEL_BASE,
+)
 
 
 def _drop_stale_cache() -> None:
@@ -28,7 +42,13 @@ def _drop_stale_cache() -> None:
     """
     here = Path(__file__).resolve()
     robot = here.parents[1] / "robot"
-    sources = [here, robot / "motors.py", robot / "kinematics.py", robot / "ir.py"]
+    sources = [
+        here,
+        here.parent / "params.py",
+        robot / "motors.py",
+        robot / "kinematics.py",
+        robot / "ir.py",
+    ]
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
     cache = here.parent / "__pycache__"
     stamp = cache / "_kernel.sources.sha256"
@@ -257,12 +277,6 @@ def ir_kernel(
                 best = t
                 refl = rf
         out[k] = _ir_reading(best, refl, range_m, max_reading, noise_rel[k])
-
-
-# indices into the packed parameter vector built by KinematicBackend.reset
-P_MOTOR_MODEL, P_TAU, P_ACCEL, P_WHEEL_BASE, P_RADIUS, P_SLIDE = 0, 1, 2, 3, 4, 5
-P_MAX_SPEED, P_RESOLUTION, P_IR_RANGE, P_IR_MAX, P_MOTOR_NOISE, P_IR_NOISE = 6, 7, 8, 9, 10, 11
-N_PARAMS = 12
 
 
 @njit(cache=True)

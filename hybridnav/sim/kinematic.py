@@ -24,6 +24,13 @@ from hybridnav.robot.motors import MOTOR_MODELS, motor_step, shape_command
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import FloatArray, Observation, Pose, WheelSpeeds, wrap_angle
 from hybridnav.sim.noise import NoiseRows
+from hybridnav.sim.params import (
+    P_IR_MAX,
+    P_IR_NOISE,
+    P_IR_RANGE,
+    P_MOTOR_MODEL,
+    P_MOTOR_NOISE,
+)
 from hybridnav.world.geometry import SolidGeometry, inside_solid, ray_cast, solid_geometry
 from hybridnav.world.model import World, WorldChange
 
@@ -67,7 +74,7 @@ def moving_circles(moving: FloatArray, t_s: float) -> FloatArray:
 
 
 def _packed_params(robot: RobotSpec, contact: str) -> FloatArray:
-    """The kernel's scalar parameters, in the order of ``_kernel.P_*``."""
+    """The kernel's scalar parameters, in the order of the ``P_*`` indices."""
     noise = robot.noise_scale()
     return np.array(
         [
@@ -143,7 +150,7 @@ class KinematicBackend:
                 f"({start.x_m}, {start.y_m}) overlaps a wall or obstacle (clearance {clear:.4f} m)"
             )
         self._ir = np.zeros(robot.n_ir)
-        self._read_ir(self._noise.take()[1])
+        self._read_ir(self._noise.take()[1], 0.0)
         self._obs = self._observation(contact=False)
         return self._obs
 
@@ -181,9 +188,7 @@ class KinematicBackend:
             )
         else:
             contact = self._advance_numpy(command, motor_draws, n_sub, dt_s, t0_s)
-            self._t_ms += duration_ms
-            self._read_ir(ir_draws)
-            self._t_ms -= duration_ms
+            self._read_ir(ir_draws, t0_s + n_sub * dt_s)
         self._t_ms += duration_ms
         self._obs = self._observation(bool(contact))
         return self._obs
@@ -222,29 +227,27 @@ class KinematicBackend:
         x, y, heading, left, right = self._state.tolist()
         return Observation(self._t_ms, Pose(x, y, heading), WheelSpeeds(left, right), ir, contact)
 
-    def _read_ir(self, ir_draws: FloatArray) -> None:
+    def _read_ir(self, ir_draws: FloatArray, t_s: float) -> None:
         self._ir = np.empty(self._robot.n_ir)
         if self.engine == "numba":
             p = self._params
-            k = _kernels()
-            noise = p[k.P_IR_NOISE] * ir_draws
-            k.ir_kernel(
+            _kernels().ir_kernel(
                 self._state,
                 self._rays[:, :2],
                 self._rays[:, 2:],
-                self._t_ms / 1000.0,
+                t_s,
                 self._segments[:, :4],
                 self._segments[:, 4],
                 self._circles[:, :3],
                 self._circles[:, 3],
                 self._moving,
-                p[k.P_IR_RANGE],
-                p[k.P_IR_MAX],
-                noise,
+                p[P_IR_RANGE],
+                p[P_IR_MAX],
+                p[P_IR_NOISE] * ir_draws,
                 self._ir,
             )
         else:
-            self._ir_numpy(ir_draws)
+            self._ir_numpy(ir_draws, t_s)
 
     # -- numpy reference engine ---------------------------------------------------------------
 
@@ -285,13 +288,13 @@ class KinematicBackend:
         self, command: WheelSpeeds, motor_draws: FloatArray, n_sub: int, dt_s: float, t0_s: float
     ) -> bool:
         robot, state, p = self._robot, self._state, self._params
-        slip = 1.0 + p[10] * motor_draws
+        slip = 1.0 + p[P_MOTOR_NOISE] * motor_draws
         target = [
             shape_command(c, robot.max_wheel_speed_mps, robot.command_resolution_mps) * s
             for c, s in zip((command.left_mps, command.right_mps), slip, strict=True)
         ]
         model, tau, accel, r = (
-            int(p[0]),
+            int(p[P_MOTOR_MODEL]),
             robot.motor_time_constant_s,
             robot.max_accel_mps2,
             robot.radius_m,
@@ -327,16 +330,16 @@ class KinematicBackend:
         state[2] = wrap_angle(float(state[2]))
         return contact
 
-    def _ir_numpy(self, ir_draws: FloatArray) -> None:
+    def _ir_numpy(self, ir_draws: FloatArray, t_s: float) -> None:
         robot = self._robot
         x, y, heading = self._state[:3]
         c, s = math.cos(heading), math.sin(heading)
         rotation = np.array([[c, -s], [s, c]])
         origins = robot.ir_origins_body_m @ rotation.T + (x, y)
         directions = robot.ir_directions_body @ rotation.T
-        discs = moving_circles(self._moving, self._t_ms / 1000.0)
+        discs = moving_circles(self._moving, t_s)
         dist, refl = ray_cast(origins, directions, self._geometry, discs, self._moving[:, 6])
-        noise = self._params[11] * ir_draws
+        noise = self._params[P_IR_NOISE] * ir_draws
         for k in range(robot.n_ir):
             self._ir[k] = ir_reading(
                 float(dist[k]),
