@@ -24,8 +24,9 @@ def git_commit() -> str:
     A checkout (or editable install) asks git; a wheel carries the commit it was built from;
     anything else is ``unknown``.
     """
-    checkout = Path(__file__).resolve().parents[2]
-    stamp = checkout / "hybridnav" / "_commit.txt"  # written into wheels by hatch_build.py
+    package = Path(__file__).resolve().parents[1]
+    checkout = package.parent
+    stamp = package / "_commit.txt"  # written into wheels by hatch_build.py
     if stamp.is_file():
         return stamp.read_text().strip() or "unknown"
     try:

@@ -251,13 +251,20 @@ class KinematicBackend:
 
     # -- numpy reference engine ---------------------------------------------------------------
 
-    def _nearest(self, x: float, y: float, t_s: float) -> tuple[float, float, float]:
-        """Smallest surface distance from (x, y) and the unit normal away from that surface."""
+    def _nearest(
+        self, x: float, y: float, t_s: float, with_moving: bool = True
+    ) -> tuple[float, float, float]:
+        """Smallest surface distance from (x, y) and the unit normal away from that surface.
+
+        ``with_moving=False`` looks at the static solids only.
+        """
         seg = self._geometry.segments
         a, e = seg[:, 0:2], seg[:, 2:4] - seg[:, 0:2]
         p = np.array([x, y])
         t = np.clip(np.sum((p - a) * e, axis=1) / np.maximum(np.sum(e * e, axis=1), 1e-24), 0, 1)
-        discs = np.vstack([self._geometry.circles, moving_circles(self._moving, t_s)])
+        discs = self._geometry.circles
+        if with_moving:
+            discs = np.vstack([discs, moving_circles(self._moving, t_s)])
         offset = np.vstack([p - (a + t[:, None] * e), p - discs[:, :2]])
         norm = np.linalg.norm(offset, axis=1)
         dist = norm - np.concatenate([np.zeros(len(seg)), discs[:, 2]])
@@ -268,7 +275,6 @@ class KinematicBackend:
     def _push_out(self, t_s: float) -> bool:
         """A moving obstacle that runs into the robot pushes it, unless a wall is in the way."""
         state, r = self._state, self._robot.radius_m
-        static = np.zeros((0, 7))
         pushed = False
         for cx, cy, radius in moving_circles(self._moving, t_s):
             offset = state[:2] - (cx, cy)
@@ -277,10 +283,8 @@ class KinematicBackend:
             if depth > 0.0:
                 pushed = True
                 moved = state[:2] + depth * offset / max(centre, 1e-12)
-                saved, self._moving = self._moving, static
-                clear = self._nearest(float(moved[0]), float(moved[1]), t_s)[0] >= r - _TOL_M
-                self._moving = saved
-                if clear:
+                x, y = float(moved[0]), float(moved[1])
+                if self._nearest(x, y, t_s, with_moving=False)[0] >= r - _TOL_M:
                     state[:2] = moved
         return pushed
 
