@@ -40,6 +40,46 @@ def run(ctx: typer.Context) -> None:
     _forward("run", ctx.args)
 
 
+@app.command(context_settings=_HYDRA)
+def train(ctx: typer.Context) -> None:
+    """Train EKM target reachers with the paper's §3.1 protocol; write ekm.h5 and metrics.json.
+
+    Extra arguments are Hydra overrides, e.g. reacher.mapping=direct protocol=smoke seed=1
+    init_model=PATH resume=RUN_DIR; add -m to sweep (e.g. -m reacher.mapping=indirect,direct).
+    """
+    _forward("train", ctx.args)
+
+
+@app.command("eval", context_settings=_HYDRA)
+def eval_(ctx: typer.Context) -> None:
+    """Test a trained model with the §3.1 protocol (and the oracle); write metrics.json.
+
+    Extra arguments are Hydra overrides: model=PATH is required, e.g. model=results/.../ekm.h5.
+    """
+    _forward("eval", ctx.args)
+
+
+@app.command()
+def figures(
+    run_dirs: Annotated[
+        list[Path], typer.Argument(help="Run folders (or ekm.h5 files) of hnav train, or a sweep.")
+    ],
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", help="Folder for the figures; default: RUN_DIR/figures."),
+    ] = None,
+) -> None:
+    """Draw the paper's Figs. 4-6 (PNG and PDF) from stored training results."""
+    with user_errors():
+        from hybridnav.experiment.figures import draw_figures
+
+        first = run_dirs[0]
+        target = out or (first.parent if first.is_file() else first) / "figures"
+        written = draw_figures(run_dirs, target)
+    for path in written:
+        typer.echo(f"wrote {path}")
+
+
 def _forward(verb: str, args: list[str]) -> None:
     import hydra
 

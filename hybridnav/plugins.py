@@ -112,7 +112,9 @@ def constructor_parameters(factory: Callable[..., Any]) -> list[str]:
 
 sims = Registry("sim", "hybridnav.sims", ("hybridnav.sim.kinematic",))
 planners = Registry("planner", "hybridnav.planners", ("hybridnav.plan.waypoints",))
-reachers = Registry("reacher", "hybridnav.reachers", ("hybridnav.control.classic",))
+reachers = Registry(
+    "reacher", "hybridnav.reachers", ("hybridnav.control.classic", "hybridnav.control.ekm")
+)
 avoiders = Registry("avoider", "hybridnav.avoiders", ("hybridnav.control.avoid",))
 fusions = Registry("fusion", "hybridnav.fusions", ("hybridnav.control.fusion",))
 

@@ -86,7 +86,10 @@ def egocentric(pose: Pose, xy_m: Any) -> SensoryInput:
     """The point ``xy_m`` as (alpha, d) in the robot's frame at ``pose`` (u_p of §2.2)."""
     dx = float(xy_m[0]) - pose.x_m
     dy = float(xy_m[1]) - pose.y_m
-    return SensoryInput(wrap_angle(math.atan2(dy, dx) - pose.heading_rad), math.hypot(dx, dy))
+    # sqrt, not hypot: the compiled training loop must compute the very same v
+    return SensoryInput(
+        wrap_angle(math.atan2(dy, dx) - pose.heading_rad), math.sqrt(dx * dx + dy * dy)
+    )
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -28,9 +28,9 @@ def hnav(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
 def test_help_lists_only_working_verbs() -> None:
     result = runner.invoke(app, ["--help"])
     assert result.exit_code == 0
-    for verb in ("run", "worlds"):
+    for verb in ("run", "worlds", "train", "eval", "figures"):
         assert verb in result.output
-    for missing in ("train", "eval", "reproduce", "replay"):
+    for missing in ("reproduce", "replay"):
         assert f" {missing} " not in result.output
 
 

@@ -8,7 +8,13 @@ import pytest
 import yaml
 
 from hybridnav.errors import HybridNavError
-from hybridnav.experiment.build import build_experiment, build_robot, build_settings, build_slot
+from hybridnav.experiment.build import (
+    build_experiment,
+    build_robot,
+    build_settings,
+    build_slot,
+    node,
+)
 from hybridnav.plugins import SLOTS, Registry, constructor_parameters
 from hybridnav.protocols import Fusion, ObstacleAvoider, Planner, SimBackend, TargetReacher
 from hybridnav.resources import data_dir
@@ -38,11 +44,13 @@ def test_every_option_builds(compose_cfg, slot: str, option: str) -> None:
 
 
 @pytest.mark.parametrize(("slot", "option"), OPTIONS, ids=[f"{s}={o}" for s, o in OPTIONS])
-def test_yaml_keys_are_the_constructor_parameters(slot: str, option: str) -> None:
+def test_yaml_keys_are_the_constructor_parameters(compose_cfg, slot: str, option: str) -> None:
     data = yaml.safe_load((CONF / slot / f"{option}.yaml").read_text())
     assert "_target_" not in data
-    factory = SLOTS[slot].factory(data["name"])
-    assert set(data) - {"name"} == set(constructor_parameters(factory))
+    # an option may extend another through its defaults list: compare what composes
+    composed = node(compose_cfg("run", f"{slot}={option}"), slot)
+    factory = SLOTS[slot].factory(composed["name"])
+    assert set(composed) - {"name"} == set(constructor_parameters(factory))
 
 
 def test_no_target_anywhere_in_conf() -> None:

@@ -71,4 +71,26 @@ def run_job(cfg: DictConfig) -> None:
     print(f"wrote {path}")
 
 
-JOBS: dict[str, Callable[[DictConfig], None]] = {"run": run_job}
+def train_job(cfg: DictConfig) -> None:
+    """``hnav train`` under Hydra."""
+    from hybridnav.experiment.ekm_tasks import train
+
+    with user_errors():
+        path = train(cfg)
+    print(f"wrote {path}")
+
+
+def eval_job(cfg: DictConfig) -> None:
+    """``hnav eval`` under Hydra."""
+    from hybridnav.experiment.ekm_tasks import evaluate_model
+
+    with user_errors():
+        path = evaluate_model(cfg)
+    print(f"wrote {path}")
+
+
+JOBS: dict[str, Callable[[DictConfig], None]] = {
+    "run": run_job,
+    "train": train_job,
+    "eval": eval_job,
+}

@@ -20,7 +20,8 @@ def sense_checkpoint(
     dx = float(checkpoint_xy_m[0]) - pose.x_m
     dy = float(checkpoint_xy_m[1]) - pose.y_m
     alpha = math.atan2(dy, dx) - pose.heading_rad
-    d = math.hypot(dx, dy)
+    # sqrt, not hypot: the compiled training loop must get the very same float
+    d = math.sqrt(dx * dx + dy * dy)
     if robot.noise:
         alpha += robot.checkpoint_direction_noise_rad * float(draws[0])
         d *= 1.0 + robot.checkpoint_distance_noise_rel * float(draws[1])

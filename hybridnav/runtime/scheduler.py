@@ -44,6 +44,9 @@ class RuntimeSettings:
         goal_tolerance_m: the goal counts as reached within this (paper: 5 mm).
         stop_speed_mps: after the goal is reached the run ends once both wheels are slower.
         learn: call ``self_organise`` on a reacher that can learn, after every move (§2.3).
+        checkpoint_step_cap: give up an intermediate checkpoint after this many reach ticks
+            toward it and take the next (0: never); §3.1's training presents its random
+            targets this way, so an untrained map cannot stall on one.
     """
 
     reach_period_ms: int = 1024
@@ -52,6 +55,7 @@ class RuntimeSettings:
     goal_tolerance_m: float = 0.005
     stop_speed_mps: float = 0.001
     learn: bool = False
+    checkpoint_step_cap: int = 0
 
     def check(self, substep_ms: int, world: World | None = None) -> None:
         """Every period and world-change time must be a positive multiple of the substep."""
@@ -64,6 +68,7 @@ class RuntimeSettings:
                 )
         for name in ("checkpoint_tolerance_m", "goal_tolerance_m", "stop_speed_mps"):
             check_number(f"runtime.{name}", getattr(self, name), gt=0)
+        check_number("runtime.checkpoint_step_cap", self.checkpoint_step_cap, ge=0, integer=True)
         if not isinstance(self.learn, bool):
             raise HybridNavError(f"runtime.learn: must be true or false, got {self.learn!r}")
         if world is None:
@@ -118,6 +123,7 @@ class _State:
     motor: WheelSpeeds = STOP
     plans: list[Plan] = field(default_factory=list)
     checkpoint_index: int = 0
+    checkpoint_ticks: int = 0
     checkpoints_reached: int = 0
     goal_reached: bool = False
     last_reach_pose: Pose | None = None
@@ -244,6 +250,7 @@ class Runtime:
             if not unchanged:
                 # a new plan starts from the current pose: its first checkpoint is next
                 s.checkpoint_index = 0
+                s.checkpoint_ticks = 0
         else:
             assert isinstance(payload, WorldChange)
             self.sim.apply(payload)
@@ -261,19 +268,25 @@ class Runtime:
             s.c_p = STOP
             return
         checkpoints = s.plans[-1].checkpoints_m
+        cap = self.settings.checkpoint_step_cap
         while True:
+            is_goal = s.checkpoint_index == len(checkpoints) - 1
+            if cap and s.checkpoint_ticks >= cap and not is_goal:
+                s.checkpoint_index += 1
+                s.checkpoint_ticks = 0
+                continue
             u_p = sense_checkpoint(
                 pose,
                 checkpoints[s.checkpoint_index],
                 self.robot,
                 self._sense_rng.standard_normal(2),
             )
-            is_goal = s.checkpoint_index == len(checkpoints) - 1
             tolerance = (
                 self.settings.goal_tolerance_m if is_goal else self.settings.checkpoint_tolerance_m
             )
             if u_p.d_m >= tolerance:
                 s.c_p = self.reacher.command(u_p)
+                s.checkpoint_ticks += 1
                 return
             s.checkpoints_reached += 1
             if is_goal:
@@ -281,6 +294,7 @@ class Runtime:
                 s.c_p = STOP
                 return
             s.checkpoint_index += 1
+            s.checkpoint_ticks = 0
 
     def _record(self, s: _State, recorder: Recorder, kind: int) -> None:
         o = s.obs

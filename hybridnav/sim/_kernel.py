@@ -8,13 +8,13 @@ vectorised numpy reference in :mod:`hybridnav.sim.kinematic`, and a test checks 
 
 from __future__ import annotations
 
-import hashlib
 import math
 from pathlib import Path
 
 import numpy as np
 from numba import njit
 
+from hybridnav._numba_cache import drop_stale_cache
 from hybridnav.robot.ir import ir_reading
 from hybridnav.robot.kinematics import drive_step
 from hybridnav.robot.motors import motor_step, shape_command
@@ -33,37 +33,15 @@ from hybridnav.sim.params import (
     P_WHEEL_BASE,
 )
 
-
-def _drop_stale_cache() -> None:
-    """Delete this module's cached machine code when a model function it compiles in changed.
-
-    numba keys a cached kernel on its own file only, so an edit to ``robot/motors.py`` would
-    otherwise keep running the old compiled ``motor_step`` inside ``step_kernel``.
-    """
-    here = Path(__file__).resolve()
-    robot = here.parents[1] / "robot"
-    sources = [
-        here,
-        here.parent / "params.py",
-        robot / "motors.py",
-        robot / "kinematics.py",
-        robot / "ir.py",
-    ]
-    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
-    cache = here.parent / "__pycache__"
-    stamp = cache / "_kernel.sources.sha256"
-    try:
-        if stamp.is_file() and stamp.read_text() == digest:
-            return
-        for stale in cache.glob("_kernel.*.nb[ic]"):
-            stale.unlink(missing_ok=True)
-        cache.mkdir(exist_ok=True)
-        stamp.write_text(digest)
-    except OSError:
-        pass  # a read-only install: numba caches elsewhere, and its sources never change
-
-
-_drop_stale_cache()
+_HERE = Path(__file__).resolve()
+drop_stale_cache(
+    __file__,
+    [
+        _HERE,
+        _HERE.parent / "params.py",
+        *(_HERE.parents[1] / "robot" / f for f in ("motors.py", "kinematics.py", "ir.py")),
+    ],
+)
 _motor_step = njit(cache=True)(motor_step)
 _shape_command = njit(cache=True)(shape_command)
 _drive_step = njit(cache=True)(drive_step)

@@ -1,7 +1,7 @@
 """Indices into the packed parameter vector of the compiled kernel (one float64 array).
 
 Kept in a module of their own: the kernel compiles them in as constants, so its numba cache
-is invalidated when this file changes (see ``_kernel._drop_stale_cache``).
+is invalidated when this file changes (see :func:`hybridnav._numba_cache.drop_stale_cache`).
 """
 
 P_MOTOR_MODEL, P_TAU, P_ACCEL, P_WHEEL_BASE, P_RADIUS, P_SLIDE = 0, 1, 2, 3, 4, 5

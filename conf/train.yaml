@@ -1,0 +1,11 @@
+# hnav train: the §3.1 training trials; writes ekm.h5 and metrics.json in the run folder.
+defaults:
+  - base
+  - protocol: paper
+  - override reacher: ekm
+  - _self_
+
+task_name: train
+world: open_field           # obstacle-free: the paper trains there
+init_model: null            # continue training this ekm.h5 (its settings apply)
+resume: null                # a train run folder: continue its killed trials from their checkpoints

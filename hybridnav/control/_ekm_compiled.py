@@ -1,0 +1,137 @@
+"""The EKM's motor control and self-organisation steps, compiled (numba).
+
+The equations are those of :mod:`hybridnav.control.ekm_equations`, compiled in as they are;
+this module only strings them into one motor-control step (Eqs. 2-5) and one training step
+(Eqs. 2-4, 6, 8).  The EKM plugin and the compiled trial loop both call these, so the
+runtime and the trial loop give the same arrays.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from numba import njit
+
+from hybridnav._numba_cache import drop_stale_cache
+from hybridnav.control.ekm_equations import (
+    STEP_NORMALISED,
+    angle_difference,
+    motor_command,
+    on_branch,
+    scheduled,
+    winner,
+)
+from hybridnav.control.ekm_params import (
+    DIRECT,
+    E_ANNEAL_STEPS,
+    E_BAND,
+    E_BRANCH,
+    E_C_STAR,
+    E_EPSILON,
+    E_ETA_FINAL,
+    E_ETA_INITIAL,
+    E_EXPLORE_FINAL,
+    E_EXPLORE_INITIAL,
+    E_FALLBACK,
+    E_GAMMA_ALPHA,
+    E_GAMMA_D,
+    E_MAPPING,
+    E_MATRIX_STEP,
+    E_SCHEDULE,
+    E_SIGMA_FINAL,
+    E_SIGMA_INITIAL,
+)
+
+_HERE = Path(__file__).resolve()
+drop_stale_cache(
+    __file__, [_HERE, _HERE.parent / "ekm_equations.py", _HERE.parent / "ekm_params.py"]
+)
+
+
+@njit(cache=True)
+def ekm_command(alpha_rad, d_m, weights, matrices, outputs, params):
+    """Motor control (§2.2): the winner for u_p = (alpha, d), then c_p by Eq. 5 (or c_k)."""
+    k = winner(alpha_rad, d_m, weights, params[E_GAMMA_ALPHA], params[E_GAMMA_D], params[E_BAND])
+    if int(params[E_MAPPING]) == DIRECT:
+        return outputs[k, 0], outputs[k, 1]
+    alpha_k = alpha_rad
+    if params[E_BRANCH] > 0.5:
+        alpha_k = on_branch(alpha_rad, weights[k, 0])
+    return motor_command(
+        matrices[k], alpha_k, d_m, weights[k], params[E_C_STAR], int(params[E_FALLBACK])
+    )
+
+
+@njit(cache=True)
+def ekm_learn(
+    v_alpha_rad, v_d_m, c_left, c_right, weights, matrices, outputs, lattice, params, step
+):
+    """Self-organised training (§2.3, steps 4-6) in place, as update number ``step``.
+
+    The winner for the displacement v (Eq. 2), then Eq. 8 (or its direct-mapping analogue)
+    and Eq. 6 over its Gaussian neighbourhood, with eta and the width from their schedules.
+    Returns the winner.
+    """
+    k = winner(
+        v_alpha_rad, v_d_m, weights, params[E_GAMMA_ALPHA], params[E_GAMMA_D], params[E_BAND]
+    )
+    kind = int(params[E_SCHEDULE])
+    anneal = params[E_ANNEAL_STEPS]
+    eta = scheduled(params[E_ETA_INITIAL], params[E_ETA_FINAL], step, anneal, kind)
+    sigma = scheduled(params[E_SIGMA_INITIAL], params[E_SIGMA_FINAL], step, anneal, kind)
+    # Eqs. 6 and 8 (or the direct analogue) fused into one pass over the neurons: the
+    # vectorised forms in ekm_equations allocate a temporary per operation and ran 3x
+    # slower here; a test checks this pass against them
+    direct = int(params[E_MAPPING]) == DIRECT
+    branch = params[E_BRANCH] > 0.5
+    normalised = int(params[E_MATRIX_STEP]) == STEP_NORMALISED
+    epsilon = params[E_EPSILON]
+    two_sigma2 = 2.0 * sigma * sigma
+    for i in range(weights.shape[0]):
+        d_row = lattice[i, 0] - lattice[k, 0]
+        d_col = lattice[i, 1] - lattice[k, 1]
+        rate = eta * math.exp(-(d_row * d_row + d_col * d_col) / two_sigma2)
+        w_alpha = weights[i, 0]
+        if direct:
+            outputs[i, 0] += rate * (c_left - outputs[i, 0])
+            outputs[i, 1] += rate * (c_right - outputs[i, 1])
+        else:
+            va = w_alpha + angle_difference(v_alpha_rad, w_alpha) if branch else v_alpha_rad
+            err_left = c_left - (matrices[i, 0, 0] * va + matrices[i, 0, 1] * v_d_m)
+            err_right = c_right - (matrices[i, 1, 0] * va + matrices[i, 1, 1] * v_d_m)
+            step_rate = rate / (va * va + v_d_m * v_d_m + epsilon) if normalised else rate
+            matrices[i, 0, 0] += step_rate * err_left * va
+            matrices[i, 0, 1] += step_rate * err_left * v_d_m
+            matrices[i, 1, 0] += step_rate * err_right * va
+            matrices[i, 1, 1] += step_rate * err_right * v_d_m
+        weights[i, 0] = w_alpha + rate * angle_difference(v_alpha_rad, w_alpha)
+        weights[i, 1] += rate * (v_d_m - weights[i, 1])
+        # wrap only what left [-pi, pi): re-wrapping the rest would round them
+        if not -math.pi <= weights[i, 0] < math.pi:
+            weights[i, 0] = angle_difference(weights[i, 0], 0.0)
+    return k
+
+
+@njit(cache=True)
+def exploration_std(params, step):
+    """The training-time command noise [m/s] after ``step`` updates (annealed like eta)."""
+    if params[E_EXPLORE_INITIAL] <= 0.0:
+        return 0.0
+    return scheduled(
+        params[E_EXPLORE_INITIAL],
+        params[E_EXPLORE_FINAL],
+        step,
+        params[E_ANNEAL_STEPS],
+        int(params[E_SCHEDULE]),
+    )
+
+
+@njit(cache=True)
+def explored(left, right, draw_left, draw_right, params, step):
+    """c_p perturbed for exploration while training, kept within c*."""
+    std = exploration_std(params, step)
+    c_star = params[E_C_STAR]
+    left = min(max(left + std * draw_left, -c_star), c_star)
+    right = min(max(right + std * draw_right, -c_star), c_star)
+    return left, right

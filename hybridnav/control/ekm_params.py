@@ -1,0 +1,29 @@
+"""Indices into the EKM's packed parameter vector, shared by the plugin and compiled loops.
+
+In a module of their own so the compiled code's numba caches are invalidated when they
+change (see :func:`hybridnav._numba_cache.drop_stale_cache`).
+"""
+
+INDIRECT, DIRECT = 0, 1
+MAPPINGS = {"indirect": INDIRECT, "direct": DIRECT}
+
+(
+    E_MAPPING,
+    E_GAMMA_ALPHA,
+    E_GAMMA_D,
+    E_BAND,
+    E_FALLBACK,
+    E_C_STAR,
+    E_ETA_INITIAL,
+    E_ETA_FINAL,
+    E_SIGMA_INITIAL,
+    E_SIGMA_FINAL,
+    E_ANNEAL_STEPS,
+    E_SCHEDULE,
+    E_MATRIX_STEP,
+    E_EPSILON,
+    E_BRANCH,
+    E_EXPLORE_INITIAL,
+    E_EXPLORE_FINAL,
+) = range(17)
+N_PARAMS = 17

@@ -1,0 +1,294 @@
+"""``hnav train`` and ``hnav eval``: the §3.1 protocol from a config to its files.
+
+``train(cfg)`` runs the trials (in parallel), checkpointing each after every test, and
+writes ``ekm.h5`` (every trial's map and training curve) and ``metrics.json`` (the final
+test of every trial next to the oracles on the same targets).  ``evaluate_model(cfg)``
+writes ``metrics.json`` for a saved model.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from hybridnav.control.ekm import EkmModel, EkmSettings
+from hybridnav.errors import HybridNavError
+from hybridnav.experiment.build import build_robot, build_settings, build_world, node
+from hybridnav.experiment.protocol import (
+    Arena,
+    Evaluation,
+    ProtocolSettings,
+    ReachingMetrics,
+    TrialJob,
+    evaluate,
+    run_trials,
+)
+
+METRICS_SCHEMA = "hybridnav.metrics"
+METRICS_VERSION = 1
+_MODEL_KEYS = ("name", "model", "trial", "init_seed")
+
+
+def build_protocol(cfg: DictConfig) -> ProtocolSettings:
+    """The §3.1 rules from ``cfg.protocol``."""
+    return ProtocolSettings.from_mapping(node(cfg, "protocol"))
+
+
+def build_ekm_settings(cfg: DictConfig) -> EkmSettings:
+    """The EKM hyperparameters from ``cfg.reacher`` (which must be ``ekm``)."""
+    params = node(cfg, "reacher")
+    if params.get("name") != "ekm":
+        raise HybridNavError(
+            f"reacher.name: the §3.1 protocol trains the ekm reacher, got {params.get('name')!r}"
+        )
+    return EkmSettings.from_mapping(
+        {k: v for k, v in params.items() if k not in _MODEL_KEYS}, "reacher"
+    )
+
+
+def build_arena(cfg: DictConfig) -> Arena:
+    """Robot and training world packed for the compiled trial loops (kinematic model)."""
+    sim = node(cfg, "sim")
+    if sim.get("name") != "kinematic":
+        raise HybridNavError(
+            f"sim.name: the compiled §3.1 protocol runs the kinematic model, got {sim.get('name')!r}"
+        )
+    settings = build_settings(cfg)
+    return Arena.of(
+        build_robot(cfg),
+        build_world(cfg),
+        int(sim.get("substep_ms", 8)),
+        str(sim.get("contact", "slide")),
+        settings.reach_period_ms,
+        settings.avoid_period_ms,
+    )
+
+
+def _fingerprint(cfg: DictConfig) -> str:
+    """What a checkpoint must match: everything that shapes training, not where it goes."""
+    keep = {k: cfg[k] for k in ("sim", "robot", "runtime", "reacher", "protocol", "world", "seed")}
+    text = OmegaConf.to_yaml(
+        OmegaConf.create(OmegaConf.to_container(DictConfig(keep), resolve=True))
+    )
+    text = "\n".join(line for line in text.splitlines() if not line.strip().startswith("workers:"))
+    init = cfg.get("init_model")
+    if init:
+        text += f"\ninit_model sha256 {hashlib.sha256(Path(str(init)).read_bytes()).hexdigest()}"
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _check_seed(cfg: DictConfig) -> int:
+    seed = cfg.seed
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise HybridNavError(f"seed: must be a non-negative integer, got {seed!r}")
+    return int(seed)
+
+
+def train(cfg: DictConfig) -> Path:
+    """The §3.1 training trials (``hnav train``); returns the path of ``ekm.h5``."""
+    from hybridnav.experiment.tasks import output_dir
+    from hybridnav.io.ekm_file import Curve, read_model, write_model
+    from hybridnav.io.provenance import provenance
+
+    seed = _check_seed(cfg)
+    protocol = build_protocol(cfg)
+    arena = build_arena(cfg)
+    settings = build_ekm_settings(cfg)
+    init_model: EkmModel | None = None
+    if cfg.get("init_model"):
+        init_model = read_model(str(cfg.init_model)).trial_model(cfg.reacher.get("trial"))
+        settings = init_model.settings
+    out = output_dir(cfg)
+    resume_dir = Path(str(cfg.resume)) if cfg.get("resume") else None
+    if resume_dir is not None and not (resume_dir / "checkpoints").is_dir():
+        raise HybridNavError(f"resume: {resume_dir} has no checkpoints/ folder to resume from")
+    fingerprint = _fingerprint(cfg)
+    checkpoints = out / "checkpoints"
+    checkpoints.mkdir(parents=True, exist_ok=True)
+    jobs = []
+    for r in range(protocol.n_trials):
+        checkpoint = checkpoints / f"trial_{r}.h5"
+        if resume_dir is not None and resume_dir.resolve() != out.resolve():
+            previous = resume_dir / "checkpoints" / f"trial_{r}.h5"
+            if previous.is_file():
+                checkpoint.write_bytes(previous.read_bytes())
+        jobs.append(
+            TrialJob(
+                settings=settings,
+                arena=arena,
+                protocol=protocol,
+                seed=seed,
+                trial=r,
+                init_model=init_model,
+                checkpoint=str(checkpoint),
+                fingerprint=fingerprint,
+                resume=resume_dir is not None,
+            )
+        )
+    start = time.perf_counter()
+    print(
+        f"training {protocol.n_trials} {settings.mapping} trial(s) of {protocol.train_steps} steps "
+        f"on {protocol.n_workers()} process(es)",
+        flush=True,
+    )
+    outcomes = run_trials(jobs, protocol.n_workers())
+    train_wall_s = time.perf_counter() - start
+    models = [o.model for o in outcomes]
+    curve = Curve.of(outcomes[0].curve_steps, protocol.epsilons_m, [o.curve for o in outcomes])
+    prov = provenance(OmegaConf.to_yaml(cfg, resolve=True), seed)
+    path = write_model(
+        out / "ekm.h5",
+        models,
+        prov,
+        training_steps=protocol.train_steps,
+        curve=curve,
+        protocol=asdict(protocol),
+    )
+    evaluation = evaluate(models, arena, protocol, seed)
+    timing = {
+        "train_wall_s": train_wall_s,
+        "trial_train_s": [o.train_s for o in outcomes],
+        "trial_test_s": [o.test_s for o in outcomes],
+    }
+    write_metrics(out / "metrics.json", evaluation, protocol, settings, prov, str(path), timing)
+    for checkpoint in checkpoints.glob("trial_*.h5"):
+        checkpoint.unlink()
+    checkpoints.rmdir()
+    print(summary(evaluation, protocol, settings.mapping))
+    print(f"wrote {out / 'metrics.json'}")
+    return path
+
+
+def evaluate_model(cfg: DictConfig) -> Path:
+    """The §3.1 test of a saved model (``hnav eval``); returns the path of ``metrics.json``."""
+    from hybridnav.experiment.tasks import output_dir
+    from hybridnav.io.ekm_file import read_model
+    from hybridnav.io.provenance import provenance
+
+    seed = _check_seed(cfg)
+    protocol = build_protocol(cfg)
+    arena = build_arena(cfg)
+    model_file = read_model(str(cfg.model))
+    evaluation = evaluate(model_file.models, arena, protocol, seed)
+    prov = provenance(OmegaConf.to_yaml(cfg, resolve=True), seed)
+    path = output_dir(cfg) / "metrics.json"
+    write_metrics(path, evaluation, protocol, model_file.settings, prov, str(model_file.path), {})
+    print(summary(evaluation, protocol, model_file.settings.mapping))
+    return path
+
+
+def _by_epsilon(values: tuple[float, ...], epsilons: tuple[float, ...]) -> dict[str, float | None]:
+    return {f"{e:g}": (None if v != v else v) for e, v in zip(epsilons, values, strict=True)}
+
+
+def _metrics_dict(m: ReachingMetrics, epsilons: tuple[float, ...]) -> dict[str, Any]:
+    return {
+        "mean_positioning_error_m": m.mean_positioning_error_m,
+        "median_positioning_error_m": m.median_positioning_error_m,
+        "reach_probability": _by_epsilon(m.reach_probability, epsilons),
+        "time_to_target_steps_per_m": _by_epsilon(m.time_to_target_steps_per_m, epsilons),
+        "capped_fraction": m.capped_fraction,
+    }
+
+
+def metrics_document(
+    evaluation: Evaluation,
+    protocol: ProtocolSettings,
+    settings: EkmSettings,
+    provenance: dict[str, Any],
+    model_path: str,
+    timing: dict[str, Any],
+) -> dict[str, Any]:
+    """The content of ``metrics.json`` (its layout is documented in the README)."""
+    eps = protocol.epsilons_m
+    pooled = _metrics_dict(evaluation.pooled, eps)
+    ratio = {
+        key: (None if v is None or o is None else v / o)
+        for (key, v), o in zip(
+            pooled["time_to_target_steps_per_m"].items(),
+            _by_epsilon(evaluation.oracle.time_to_target_steps_per_m, eps).values(),
+            strict=True,
+        )
+    }
+    per_trial = []
+    for r, (m, o) in enumerate(zip(evaluation.per_trial, evaluation.oracle_per_trial, strict=True)):
+        per_trial.append(
+            {
+                "trial": r,
+                **_metrics_dict(m, eps),
+                "max_sensory_distance_m": evaluation.max_distance_m[r],
+                "oracle": _metrics_dict(o, eps),
+            }
+        )
+    return {
+        "schema": METRICS_SCHEMA,
+        "schema_version": METRICS_VERSION,
+        **provenance,
+        "model": model_path,
+        "mapping": settings.mapping,
+        "n_trials": len(evaluation.per_trial),
+        "n_targets": protocol.test_targets,
+        "test_targets": {
+            "distribution": "uniform over a disc around the origin, visited in sequence from it",
+            "radius_m": protocol.test_disc_radius_m,
+            "mean_leg_m": evaluation.mean_leg_m,
+        },
+        "stop_rule": protocol.stop_rule,
+        "stop_radius_m": protocol.stop_radius_m,
+        "test_step_cap": protocol.test_step_cap,
+        **pooled,
+        "time_to_target_ratio_to_oracle": ratio,
+        "max_sensory_distance_m": max(evaluation.max_distance_m),
+        "mean_max_sensory_distance_m": sum(evaluation.max_distance_m)
+        / len(evaluation.max_distance_m),
+        "oracle": _metrics_dict(evaluation.oracle, eps),
+        "oracle_forward_only": _metrics_dict(evaluation.oracle_forward, eps),
+        "per_trial": per_trial,
+        "timing": timing,
+    }
+
+
+def write_metrics(
+    path: Path,
+    evaluation: Evaluation,
+    protocol: ProtocolSettings,
+    settings: EkmSettings,
+    provenance: dict[str, Any],
+    model_path: str,
+    timing: dict[str, Any],
+) -> Path:
+    """Write ``metrics.json`` atomically."""
+    from hybridnav.io.files import atomic_write_text
+
+    doc = metrics_document(evaluation, protocol, settings, provenance, model_path, timing)
+    atomic_write_text(path, json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    return path
+
+
+def summary(evaluation: Evaluation, protocol: ProtocolSettings, mapping: str) -> str:
+    """A few lines for the terminal: E, P, T against the oracle."""
+    eps = protocol.epsilons_m
+    lines = [
+        f"{mapping} mapping, {len(evaluation.per_trial)} trial(s) x {protocol.test_targets} targets:"
+    ]
+    m, o = evaluation.pooled, evaluation.oracle
+    lines.append(
+        f"  E = {1000 * m.mean_positioning_error_m:.2f} mm (oracle {1000 * o.mean_positioning_error_m:.2f} mm), "
+        f"capped {m.capped_fraction:.0%}"
+    )
+    for target in (0.005, 0.01, 0.025):
+        if target in eps:
+            k = eps.index(target)
+            lines.append(
+                f"  eps {1000 * target:>4.0f} mm: P = {m.reach_probability[k]:.3f}  "
+                f"T = {m.time_to_target_steps_per_m[k]:.2f} steps/m "
+                f"(oracle {o.time_to_target_steps_per_m[k]:.2f}, "
+                f"x{m.time_to_target_steps_per_m[k] / o.time_to_target_steps_per_m[k]:.2f})"
+            )
+    return "\n".join(lines)

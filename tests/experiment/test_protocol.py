@@ -1,0 +1,222 @@
+"""The §3.1 protocol: the compiled training loop is the runtime, tests are fixed, trials resume."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hybridnav.control.avoid import NoAvoider
+from hybridnav.control.ekm import EKMReacher, EkmSettings
+from hybridnav.control.fusion import WeightedFusion
+from hybridnav.errors import HybridNavError
+from hybridnav.experiment.protocol import (
+    Arena,
+    ProtocolSettings,
+    ReachingMetrics,
+    TargetSequence,
+    TrialJob,
+    TrialStreams,
+    run_test,
+    run_trial,
+    start_trial,
+    train_until,
+    training_targets,
+)
+from hybridnav.robot.spec import RobotSpec
+from hybridnav.runtime.events import EventKind
+from hybridnav.runtime.scheduler import Runtime, RuntimeSettings
+from hybridnav.signals import Pose
+from hybridnav.sim.kinematic import KinematicBackend
+from hybridnav.world.files import load_world, resolve_world
+
+
+@pytest.fixture(scope="module")
+def open_field():  # type: ignore[no-untyped-def]
+    return load_world(resolve_world("open_field"))
+
+
+def _arena(world, robot: RobotSpec | None = None) -> Arena:  # type: ignore[no-untyped-def]
+    return Arena.of(robot or RobotSpec(), world, 8, "slide", 1024, 128)
+
+
+@pytest.mark.parametrize(
+    ("mapping", "exploration_mps"), [("indirect", 0.0), ("indirect", 0.02), ("direct", 0.03)]
+)
+def test_compiled_training_gives_the_runtimes_arrays(
+    open_field, mapping: str, exploration_mps: float
+) -> None:
+    """300 training steps in the runtime and in the compiled loop: identical, bit for bit."""
+    steps = 300
+    settings = EkmSettings(
+        mapping=mapping,  # type: ignore[arg-type]
+        exploration_initial_mps=exploration_mps,
+        exploration_final_mps=exploration_mps / 10,
+        anneal_steps=200,
+    )
+    # chunks shorter than the run exercise the carry-over of noise drawn ahead
+    protocol = ProtocolSettings(n_trials=1, train_steps=steps, chunk_steps=77)
+    arena = _arena(open_field)
+    streams = TrialStreams.of(3, 0)
+    trial = start_trial(settings, arena, streams)
+    reference = trial.model.copy()
+    targets = training_targets(streams, protocol)
+    trace = np.zeros((steps, 5))
+    train_until(trial, steps, targets, arena, protocol, trace)
+
+    runtime = Runtime(
+        KinematicBackend(),
+        TargetSequence(targets),
+        EKMReacher.from_model(reference, streams.generator("explore")),
+        NoAvoider(),
+        WeightedFusion(1.0),
+        RobotSpec(),
+        RuntimeSettings(
+            checkpoint_tolerance_m=protocol.train_tolerance_m,
+            goal_tolerance_m=protocol.train_tolerance_m,
+            checkpoint_step_cap=protocol.train_step_cap,
+            learn=True,
+        ),
+    )
+    result = runtime.run(
+        open_field, streams.generator("run"), steps * 1024, start=Pose(0.0, 0.0, 0.0)
+    )
+    assert result.events is not None
+    reach = result.events.event == EventKind.REACH
+    np.testing.assert_array_equal(result.events.pose[reach], trace[:, :3])
+    np.testing.assert_array_equal(result.events.c_p[reach], trace[:, 3:5])
+    assert reference.updates == trial.model.updates == steps - 1
+    np.testing.assert_array_equal(reference.sensory_weights, trial.model.sensory_weights)
+    np.testing.assert_array_equal(reference.control_matrices, trial.model.control_matrices)
+    np.testing.assert_array_equal(reference.direct_outputs, trial.model.direct_outputs)
+    # and it learned something: the map moved away from its initial grid
+    assert not np.array_equal(
+        trial.model.sensory_weights, start_trial(settings, arena, streams).model.sensory_weights
+    )
+
+
+def test_the_test_is_fixed_and_leaves_training_alone(open_field) -> None:
+    """Two tests of one map agree exactly; testing mid-training does not change training."""
+    settings = EkmSettings()
+    protocol = ProtocolSettings(n_trials=1, train_steps=400, test_targets=5)
+    arena = _arena(open_field)
+    streams = TrialStreams.of(1, 0)
+    targets = training_targets(streams, protocol)
+    a, b = start_trial(settings, arena, streams), start_trial(settings, arena, streams)
+    train_until(a, 400, targets, arena, protocol)
+    train_until(b, 200, targets, arena, protocol)
+    first = run_test(b.model, arena, protocol, streams)
+    second = run_test(b.model, arena, protocol, streams)
+    np.testing.assert_array_equal(first.final_m, second.final_m)
+    train_until(b, 400, targets, arena, protocol)
+    np.testing.assert_array_equal(a.model.control_matrices, b.model.control_matrices)
+
+
+def test_oracle_reaches_every_target_precisely(open_field) -> None:
+    """The oracle floor: every target within 25 mm, E of a couple of millimetres, no cap."""
+    protocol = ProtocolSettings(n_trials=1, test_targets=10)
+    model = start_trial(EkmSettings(), _arena(open_field), TrialStreams.of(0, 0)).model
+    result = run_test(model, _arena(open_field), protocol, TrialStreams.of(0, 0), "oracle")
+    metrics = ReachingMetrics.of([result])
+    assert metrics.capped_fraction == 0.0
+    assert metrics.mean_positioning_error_m < 0.003
+    k = protocol.epsilons_m.index(0.025)
+    assert metrics.reach_probability[k] == 1.0
+    # a Khepera covers at most 0.164 m per 1.024 s step: no faster than ~6.1 steps/m
+    assert 6.0 < metrics.time_to_target_steps_per_m[k] < 12.0
+    np.testing.assert_allclose(
+        result.legs_m[1:], np.linalg.norm(np.diff(_targets(protocol), axis=0), axis=1)
+    )
+
+
+def _targets(protocol: ProtocolSettings) -> np.ndarray:
+    from hybridnav.experiment.protocol import disc_targets
+
+    return disc_targets(
+        TrialStreams.of(0, 0).generator("test").spawn(3)[0],
+        protocol.test_targets,
+        protocol.test_disc_radius_m,
+    )
+
+
+def test_ci_sized_training_learns_to_reach(open_field) -> None:
+    """A few thousand steps from a random map: >= 80 % of 20 test targets within 25 mm."""
+    protocol = ProtocolSettings(
+        n_trials=1, train_steps=3000, test_interval_steps=3000, test_targets=20
+    )
+    outcome = run_trial(TrialJob(EkmSettings(), _arena(open_field), protocol, seed=0, trial=0))
+    untrained, trained = outcome.curve[0], outcome.curve[-1]
+    k = protocol.epsilons_m.index(0.025)
+    assert outcome.curve_steps == [0, 3000]
+    assert trained.reach_probability[k] >= 0.8
+    assert trained.mean_positioning_error_m < untrained.mean_positioning_error_m
+
+
+def test_resumed_trial_is_bit_identical(open_field, tmp_path: Path) -> None:
+    """Killed after its second test, resumed from the checkpoint: the same arrays as one go."""
+    protocol = ProtocolSettings(
+        n_trials=1, train_steps=900, test_interval_steps=300, test_targets=4, chunk_steps=128
+    )
+    arena = _arena(open_field)
+    job = TrialJob(EkmSettings(), arena, protocol, seed=5, trial=0)
+    whole = run_trial(job)
+    checkpoint = str(tmp_path / "trial_0.h5")
+    killed = TrialJob(
+        EkmSettings(),
+        arena,
+        protocol,
+        seed=5,
+        trial=0,
+        checkpoint=checkpoint,
+        fingerprint="f",
+        stop_after_step=300,
+    )
+    partial = run_trial(killed)
+    assert partial.steps_done == 300
+    resumed = run_trial(
+        TrialJob(
+            EkmSettings(),
+            arena,
+            protocol,
+            seed=5,
+            trial=0,
+            checkpoint=checkpoint,
+            fingerprint="f",
+            resume=True,
+        )
+    )
+    assert resumed.curve_steps == whole.curve_steps == [0, 300, 600, 900]
+    for name in ("sensory_weights", "control_matrices", "direct_outputs"):
+        np.testing.assert_array_equal(getattr(resumed.model, name), getattr(whole.model, name))
+    assert resumed.model.updates == whole.model.updates
+    assert [c.mean_positioning_error_m for c in resumed.curve] == [
+        c.mean_positioning_error_m for c in whole.curve
+    ]
+    with pytest.raises(HybridNavError, match="fingerprint"):
+        run_trial(
+            TrialJob(
+                EkmSettings(),
+                arena,
+                protocol,
+                seed=5,
+                trial=0,
+                checkpoint=checkpoint,
+                fingerprint="other",
+                resume=True,
+            )
+        )
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("stop_rule", "halt", "protocol.stop_rule"),
+        ("epsilons_m", (0.01, 0.005), "protocol.epsilons_m"),
+        ("n_trials", 0, "protocol.n_trials"),
+        ("test_disc_radius_m", -1.0, "protocol.test_disc_radius_m"),
+    ],
+)
+def test_bad_protocol_settings_are_named(field: str, value: object, message: str) -> None:
+    with pytest.raises(HybridNavError, match=message):
+        ProtocolSettings(**{field: value})  # type: ignore[arg-type]
