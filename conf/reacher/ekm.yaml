@@ -11,7 +11,7 @@ gamma_alpha: 1.0                    # Eq. 3 weights [1/rad^2]
 gamma_d: 1000.0                     # [1/m^2]
 direction_band_rad: null            # Eq. 4's A(alpha); paper (strict): 0; null: plain Eq. 3
 fallback: bearing                   # Eq. 5 beyond c*; paper: paper (M_k w_k) | scale | bearing
-angle_branch: neuron                # alpha read on each neuron's branch; paper: wrapped
+angle_branch: wrapped               # wrapped: alpha as sensed (the paper); neuron: on each neuron's branch
 eta_initial: 0.5                    # learning rate of Eqs. 6 and 8, annealed to eta_final
 eta_final: 0.02
 sigma_initial: 3.0                  # neighbourhood width G [lattice units], annealed

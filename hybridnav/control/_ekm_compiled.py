@@ -51,16 +51,24 @@ drop_stale_cache(
 
 @njit(cache=True)
 def ekm_command(alpha_rad, d_m, weights, matrices, outputs, params):
-    """Motor control (§2.2): the winner for u_p = (alpha, d), then c_p by Eq. 5 (or c_k)."""
+    """Motor control (§2.2): the winner for u_p = (alpha, d), then c_p by Eq. 5 (or c_k).
+
+    A map whose outputs overflowed (the plain Eq. 8 step can diverge) commands a stop
+    rather than a non-finite speed.
+    """
     k = winner(alpha_rad, d_m, weights, params[E_GAMMA_ALPHA], params[E_GAMMA_D], params[E_BAND])
     if int(params[E_MAPPING]) == DIRECT:
-        return outputs[k, 0], outputs[k, 1]
-    alpha_k = alpha_rad
-    if params[E_BRANCH] > 0.5:
-        alpha_k = on_branch(alpha_rad, weights[k, 0])
-    return motor_command(
-        matrices[k], alpha_k, d_m, weights[k], params[E_C_STAR], int(params[E_FALLBACK])
-    )
+        left, right = outputs[k, 0], outputs[k, 1]
+    else:
+        alpha_k = alpha_rad
+        if params[E_BRANCH] > 0.5:
+            alpha_k = on_branch(alpha_rad, weights[k, 0])
+        left, right = motor_command(
+            matrices[k], alpha_k, d_m, weights[k], params[E_C_STAR], int(params[E_FALLBACK])
+        )
+    if not (math.isfinite(left) and math.isfinite(right)):
+        return 0.0, 0.0
+    return left, right
 
 
 @njit(cache=True)

@@ -84,7 +84,7 @@ class EkmSettings:
     gamma_d: float = 1000.0
     direction_band_rad: float | None = None
     fallback: str = "bearing"
-    angle_branch: str = "neuron"
+    angle_branch: str = "wrapped"
     eta_initial: float = 0.5
     eta_final: float = 0.02
     sigma_initial: float = 3.0
@@ -166,16 +166,21 @@ class EkmSettings:
         return asdict(self)
 
     @classmethod
-    def from_mapping(cls, params: dict[str, Any], where: str) -> EkmSettings:
-        """Build from stored or configured values, naming an unknown key."""
+    def from_mapping(cls, params: dict[str, Any], source: str | None = None) -> EkmSettings:
+        """Build from configured values, or from a file's (``source`` names it in errors)."""
         names = [f.name for f in fields(cls)]
+        prefix = f"{source}: " if source else ""
         for key in params:
             if key not in names:
-                raise HybridNavError(f"{where}: {key}: unknown EKM setting{closest(key, names)}")
+                raise HybridNavError(
+                    f"{prefix}reacher.{key}: unknown EKM setting{closest(key, names)}"
+                )
         try:
             return cls(**params)
         except HybridNavError as err:
-            raise HybridNavError(f"{where}: {err}") from err
+            if not source:
+                raise
+            raise HybridNavError(f"{prefix}{err}") from err
 
 
 @dataclass(slots=True, eq=False)
@@ -283,7 +288,7 @@ class EKMReacher:
         gamma_d: float = 1000.0,
         direction_band_rad: float | None = None,
         fallback: str = "bearing",
-        angle_branch: str = "neuron",
+        angle_branch: str = "wrapped",
         eta_initial: float = 0.5,
         eta_final: float = 0.02,
         sigma_initial: float = 3.0,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import shutil
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -27,6 +28,7 @@ from hybridnav.experiment.protocol import (
     ReachingMetrics,
     TrialJob,
     evaluate,
+    evaluation_of,
     run_trials,
 )
 
@@ -47,9 +49,7 @@ def build_ekm_settings(cfg: DictConfig) -> EkmSettings:
         raise HybridNavError(
             f"reacher.name: the §3.1 protocol trains the ekm reacher, got {params.get('name')!r}"
         )
-    return EkmSettings.from_mapping(
-        {k: v for k, v in params.items() if k not in _MODEL_KEYS}, "reacher"
-    )
+    return EkmSettings.from_mapping({k: v for k, v in params.items() if k not in _MODEL_KEYS})
 
 
 def build_arena(cfg: DictConfig) -> Arena:
@@ -129,6 +129,7 @@ def train(cfg: DictConfig) -> Path:
                 checkpoint=str(checkpoint),
                 fingerprint=fingerprint,
                 resume=resume_dir is not None,
+                final_evaluation=True,
             )
         )
     start = time.perf_counter()
@@ -150,16 +151,15 @@ def train(cfg: DictConfig) -> Path:
         curve=curve,
         protocol=asdict(protocol),
     )
-    evaluation = evaluate(models, arena, protocol, seed)
+    evaluation = evaluation_of([o.final for o in outcomes if o.final is not None], models)
     timing = {
         "train_wall_s": train_wall_s,
         "trial_train_s": [o.train_s for o in outcomes],
         "trial_test_s": [o.test_s for o in outcomes],
     }
     write_metrics(out / "metrics.json", evaluation, protocol, settings, prov, str(path), timing)
-    for checkpoint in checkpoints.glob("trial_*.h5"):
-        checkpoint.unlink()
-    checkpoints.rmdir()
+    # the model is written: the checkpoints (and any a kill left half-written) have served
+    shutil.rmtree(checkpoints, ignore_errors=True)
     print(summary(evaluation, protocol, settings.mapping))
     print(f"wrote {out / 'metrics.json'}")
     return path

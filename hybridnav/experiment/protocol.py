@@ -518,6 +518,8 @@ class TrialJob:
         fingerprint: identifies the configuration; a checkpoint from another is refused.
         resume: continue from ``checkpoint`` if it exists.
         stop_after_step: end early once this step is trained and checkpointed (tests).
+        final_evaluation: after training, also test the oracles on the final test's
+            targets (what :func:`evaluate` does), in the same worker.
     """
 
     settings: EkmSettings
@@ -530,6 +532,7 @@ class TrialJob:
     fingerprint: str = ""
     resume: bool = False
     stop_after_step: int | None = None
+    final_evaluation: bool = False
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -543,6 +546,7 @@ class TrialOutcome:
     curve: list[ReachingMetrics]
     train_s: float
     test_s: float
+    final: tuple[TargetOutcomes, TargetOutcomes, TargetOutcomes] | None = None
 
 
 def run_trial(job: TrialJob, progress: ProgressFn | None = None) -> TrialOutcome:
@@ -580,6 +584,9 @@ def run_trial(job: TrialJob, progress: ProgressFn | None = None) -> TrialOutcome
             write_checkpoint(job.checkpoint, state, job.fingerprint)
         if job.stop_after_step is not None and step >= job.stop_after_step:
             break
+    final = None
+    if job.final_evaluation:
+        final = _evaluate_trial((state.model, job.arena, protocol, job.seed, job.trial))
     return TrialOutcome(
         trial=job.trial,
         model=state.model,
@@ -588,6 +595,7 @@ def run_trial(job: TrialJob, progress: ProgressFn | None = None) -> TrialOutcome
         curve=list(state.curve),
         train_s=train_s,
         test_s=test_s,
+        final=final,
     )
 
 
@@ -599,13 +607,21 @@ def _run_trial_printing(job: TrialJob) -> TrialOutcome:
     return run_trial(job, _print_progress)
 
 
-def run_trials(jobs: Sequence[TrialJob], workers: int) -> list[TrialOutcome]:
-    """Run trials, in parallel processes when ``workers`` > 1, in trial order."""
+def _run_trial_quietly(job: TrialJob) -> TrialOutcome:
+    return run_trial(job)
+
+
+def run_trials(jobs: Sequence[TrialJob], workers: int, progress: bool = True) -> list[TrialOutcome]:
+    """Run trials, in parallel processes when ``workers`` > 1, in the order given.
+
+    ``progress`` prints a line per test from wherever the trial runs.
+    """
+    fn = _run_trial_printing if progress else _run_trial_quietly
     if workers <= 1 or len(jobs) <= 1:
-        return [run_trial(job, _print_progress) for job in jobs]
+        return [fn(job) for job in jobs]
     # spawn, not fork: a forked child of a process holding numba's or Hydra's threads can hang
     with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=get_context("spawn")) as pool:
-        return list(pool.map(_run_trial_printing, jobs))
+        return list(pool.map(fn, jobs))
 
 
 # -- evaluation -------------------------------------------------------------------------------
@@ -647,6 +663,14 @@ def evaluate(
     else:
         with ProcessPoolExecutor(min(workers, len(args)), mp_context=get_context("spawn")) as pool:
             results = list(pool.map(_evaluate_trial, args))
+    return evaluation_of(results, models)
+
+
+def evaluation_of(
+    results: Sequence[tuple[TargetOutcomes, TargetOutcomes, TargetOutcomes]],
+    models: Sequence[EkmModel],
+) -> Evaluation:
+    """Pool per-trial (EKM, oracle, forward-only oracle) test outcomes."""
     ekm = [r[0] for r in results]
     oracle = [r[1] for r in results]
     return Evaluation(

@@ -141,7 +141,8 @@ def read_model(path: str | Path) -> ModelFile:
     with open_checked(path, SCHEMA, SCHEMA_VERSION) as f:
         try:
             return _read_model(f, path)
-        except (OSError, KeyError, ValueError, TypeError) as err:
+        except (OSError, RuntimeError, KeyError, ValueError, TypeError) as err:
+            # h5py raises OSError or RuntimeError from a damaged file's metadata
             raise HybridNavError(f"{path}: unreadable model file ({err})") from err
 
 
@@ -247,18 +248,20 @@ def write_checkpoint(path: str | Path, state: TrialState, fingerprint: str) -> N
         f["motor_uniform"] = uniform
         f["sense_pending"] = state.sense_pending
         f["curve_steps"] = np.asarray(state.curve_steps, dtype=np.int64)
+        k = len(state.curve[0].reach_probability) if state.curve else 0
         f["curve_scalars"] = np.array(
             [
                 [c.mean_positioning_error_m, c.median_positioning_error_m, c.capped_fraction]
                 for c in state.curve
-            ]
-        ).reshape(-1, 3)
-        f["curve_reach"] = np.array([c.reach_probability for c in state.curve]).reshape(
-            len(state.curve), -1
-        )
-        f["curve_time"] = np.array([c.time_to_target_steps_per_m for c in state.curve]).reshape(
-            len(state.curve), -1
-        )
+            ],
+            dtype=float,
+        ).reshape(len(state.curve), 3)
+        f["curve_reach"] = np.array(
+            [c.reach_probability for c in state.curve], dtype=float
+        ).reshape(len(state.curve), k)
+        f["curve_time"] = np.array(
+            [c.time_to_target_steps_per_m for c in state.curve], dtype=float
+        ).reshape(len(state.curve), k)
 
 
 def read_checkpoint(
@@ -269,9 +272,23 @@ def read_checkpoint(
     streams: TrialStreams,
 ) -> TrialState:
     """A trial state from :func:`write_checkpoint`; refuses one from another configuration."""
+    path = Path(path)
+    try:
+        return _read_checkpoint(path, fingerprint, settings, arena, streams)
+    except (OSError, RuntimeError, KeyError, ValueError, TypeError) as err:
+        # ValueError includes a garbled JSON attribute (json.JSONDecodeError)
+        raise HybridNavError(f"{path}: unreadable checkpoint ({err})") from err
+
+
+def _read_checkpoint(
+    path: Path,
+    fingerprint: str,
+    settings: EkmSettings,
+    arena: Arena,
+    streams: TrialStreams,
+) -> TrialState:
     from hybridnav.experiment.protocol import ReachingMetrics, start_trial
 
-    path = Path(path)
     with open_checked(path, CHECKPOINT_SCHEMA, CHECKPOINT_VERSION) as f:
         found = read_attr(f, "fingerprint", path)
         if found != fingerprint:

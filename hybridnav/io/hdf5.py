@@ -31,8 +31,11 @@ def atomic_h5(
     On any exception the temporary file is deleted and ``path`` is left as it was.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as err:
+        raise HybridNavError(f"{path}: cannot write ({err})") from err
     os.close(fd)
     tmp = Path(tmp_name)
     try:
@@ -62,10 +65,13 @@ def open_checked(path: str | Path, schema: str, max_version: int) -> Iterator[h5
     except OSError as err:
         raise HybridNavError(f"{path}: not a readable HDF5 file ({err})") from err
     with f:
-        found = _text(f.attrs.get("schema", ""))
+        try:
+            found = _text(f.attrs.get("schema", ""))
+            version = f.attrs.get("schema_version")
+        except (OSError, RuntimeError, KeyError) as err:
+            raise HybridNavError(f"{path}: damaged HDF5 file ({err})") from err
         if found != schema:
             raise HybridNavError(f"{path}: schema: expected {schema}, got {found or 'none'}")
-        version = f.attrs.get("schema_version")
         if not isinstance(version, int | np.integer):
             raise HybridNavError(f"{path}: schema_version: missing or not an integer")
         if int(version) > max_version:

@@ -1,0 +1,165 @@
+"""EKM training speed: the §3.1 protocol's figures as JSON lines (one object per line).
+
+* one 100,000-step training trial on one core (compiled loop, caches warm), indirect and
+  direct mapping, without and with its 11 tests;
+* the same training driven through the runtime (the Python reference), per step;
+* numba compile time on a cold cache (a fresh ``NUMBA_CACHE_DIR``), in a subprocess;
+* the whole protocol, 5 trials x 2 mappings x 100,000 steps with every test and the
+  final evaluation against the oracles, on every core: cold (compile included, in a
+  subprocess with an empty cache) and warm.
+
+    python benchmarks/bench_ekm.py [--steps 100000] [--skip-cold]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+from hybridnav.control.avoid import NoAvoider
+from hybridnav.control.ekm import EKMReacher, EkmSettings
+from hybridnav.control.fusion import WeightedFusion
+from hybridnav.experiment.protocol import (
+    Arena,
+    ProtocolSettings,
+    TargetSequence,
+    TrialJob,
+    TrialStreams,
+    evaluation_of,
+    run_trial,
+    run_trials,
+    start_trial,
+    train_until,
+    training_targets,
+)
+from hybridnav.robot.spec import RobotSpec
+from hybridnav.runtime.scheduler import Runtime, RuntimeSettings
+from hybridnav.signals import Pose
+from hybridnav.sim.kinematic import KinematicBackend
+from hybridnav.world.files import load_world, resolve_world
+
+
+def emit(name: str, value: float, unit: str, **extra: object) -> None:
+    print(json.dumps({"name": name, "value": round(value, 3), "unit": unit, **extra}), flush=True)
+
+
+def arena() -> Arena:
+    return Arena.of(RobotSpec(), load_world(resolve_world("open_field")), 8, "slide", 1024, 128)
+
+
+def single_trial(mapping: str, steps: int) -> None:
+    protocol = ProtocolSettings(n_trials=1, train_steps=steps)
+    settings = EkmSettings() if mapping == "indirect" else DIRECT
+    streams = TrialStreams.of(0, 0)
+    trial = start_trial(settings, arena(), streams)
+    targets = training_targets(streams, protocol)
+    train_until(trial, 10, targets, arena(), protocol)  # loads the compiled code
+    trial = start_trial(settings, arena(), streams)
+    start = time.perf_counter()
+    train_until(trial, steps, targets, arena(), protocol)
+    emit(f"train_trial_{mapping}_{steps}_steps", time.perf_counter() - start, "s", cores=1)
+    start = time.perf_counter()
+    run_trial(TrialJob(settings, arena(), protocol, seed=0, trial=0))
+    emit(f"train_trial_{mapping}_{steps}_steps_with_tests", time.perf_counter() - start, "s")
+
+
+def runtime_training(steps: int) -> None:
+    """The same training through Runtime + KinematicBackend + EKMReacher (Python events)."""
+    world = load_world(resolve_world("open_field"))
+    protocol = ProtocolSettings(n_trials=1, train_steps=steps)
+    streams = TrialStreams.of(0, 0)
+    model = start_trial(EkmSettings(), arena(), streams).model
+    runtime = Runtime(
+        KinematicBackend(),
+        TargetSequence(training_targets(streams, protocol)),
+        EKMReacher.from_model(model),
+        NoAvoider(),
+        WeightedFusion(1.0),
+        RobotSpec(),
+        RuntimeSettings(
+            checkpoint_tolerance_m=protocol.train_tolerance_m,
+            goal_tolerance_m=protocol.train_tolerance_m,
+            checkpoint_step_cap=protocol.train_step_cap,
+            learn=True,
+        ),
+    )
+    start = time.perf_counter()
+    runtime.run(world, streams.generator("run"), steps * 1024, start=Pose(0.0, 0.0, 0.0))
+    per_step = (time.perf_counter() - start) / steps
+    emit("runtime_training_per_step", per_step * 1e6, "us")
+    emit("runtime_training_100k_steps_estimate", per_step * 100_000, "s")
+
+
+DIRECT = EkmSettings(  # conf/reacher/ekm_direct.yaml
+    mapping="direct",
+    direction_band_rad=0.3,
+    exploration_initial_mps=0.03,
+    exploration_final_mps=0.03,
+)
+
+
+def whole_protocol(steps: int) -> float:
+    """What ``hnav train`` does for both mappings, as one pool of 10 trial jobs."""
+    protocol = ProtocolSettings(train_steps=steps)
+    start = time.perf_counter()
+    jobs = [
+        TrialJob(settings, arena(), protocol, 0, r, final_evaluation=True)
+        for settings in (EkmSettings(), DIRECT)
+        for r in range(protocol.n_trials)
+    ]
+    outcomes = run_trials(jobs, protocol.n_workers(), progress=False)
+    for first in (0, protocol.n_trials):
+        part = outcomes[first : first + protocol.n_trials]
+        evaluation_of([o.final for o in part if o.final], [o.model for o in part])
+    return time.perf_counter() - start
+
+
+def in_fresh_cache(code: str) -> float:
+    """Wall time of ``code`` in a new interpreter with an empty numba cache."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code], check=True, env=env, stdout=subprocess.DEVNULL)
+        return time.perf_counter() - start
+
+
+COMPILE_ONLY = """
+from hybridnav.control.ekm import EkmSettings
+from hybridnav.experiment.protocol import *
+from hybridnav.robot.spec import RobotSpec
+from hybridnav.world.files import load_world, resolve_world
+arena = Arena.of(RobotSpec(), load_world(resolve_world("open_field")), 8, "slide", 1024, 128)
+protocol = ProtocolSettings(n_trials=1, train_steps=2, test_targets=1, test_step_cap=1)
+run_trial(TrialJob(EkmSettings(), arena, protocol, 0, 0))
+for reacher in ("oracle", "oracle_forward"):
+    run_test(start_trial(EkmSettings(), arena, TrialStreams.of(0, 0)).model, arena, protocol,
+             TrialStreams.of(0, 0), reacher)
+"""
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=100_000)
+    parser.add_argument("--skip-cold", action="store_true", help="skip the cold-cache runs")
+    args = parser.parse_args()
+    for mapping in ("indirect", "direct"):
+        single_trial(mapping, args.steps)
+    runtime_training(3000)
+    if not args.skip_cold:
+        emit("numba_compile_cold_cache", in_fresh_cache(COMPILE_ONLY), "s")
+        here = os.path.dirname(os.path.abspath(__file__))
+        code = (
+            f"import sys; sys.path.insert(0, {here!r}); import bench_ekm; "
+            f"bench_ekm.whole_protocol({args.steps})"
+        )
+        emit("whole_protocol_cold", in_fresh_cache(code), "s", cores=os.cpu_count())
+    emit("whole_protocol_warm", whole_protocol(args.steps), "s", cores=os.cpu_count())
+
+
+if __name__ == "__main__":
+    main()
