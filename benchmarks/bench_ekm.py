@@ -24,13 +24,10 @@ import time
 from hybridnav.control.avoid import NoAvoider
 from hybridnav.control.ekm import EKMReacher, EkmSettings
 from hybridnav.control.fusion import WeightedFusion
-from hybridnav.experiment.protocol import (
-    Arena,
-    ProtocolSettings,
-    TargetSequence,
+from hybridnav.experiment.assessment import evaluation_of
+from hybridnav.experiment.protocol import Arena, ProtocolSettings, TargetSequence, TrialStreams
+from hybridnav.experiment.trials import (
     TrialJob,
-    TrialStreams,
-    evaluation_of,
     run_trial,
     run_trials,
     start_trial,
@@ -130,7 +127,9 @@ def in_fresh_cache(code: str) -> float:
 
 COMPILE_ONLY = """
 from hybridnav.control.ekm import EkmSettings
-from hybridnav.experiment.protocol import *
+from hybridnav.experiment.assessment import run_test
+from hybridnav.experiment.protocol import Arena, ProtocolSettings, TrialStreams
+from hybridnav.experiment.trials import TrialJob, run_trial, start_trial
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.world.files import load_world, resolve_world
 arena = Arena.of(RobotSpec(), load_world(resolve_world("open_field")), 8, "slide", 1024, 128)

@@ -20,17 +20,10 @@ from omegaconf import DictConfig, OmegaConf
 
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.errors import HybridNavError
+from hybridnav.experiment.assessment import Evaluation, ReachingMetrics, evaluate, evaluation_of
 from hybridnav.experiment.build import build_robot, build_settings, build_world, node
-from hybridnav.experiment.protocol import (
-    Arena,
-    Evaluation,
-    ProtocolSettings,
-    ReachingMetrics,
-    TrialJob,
-    evaluate,
-    evaluation_of,
-    run_trials,
-)
+from hybridnav.experiment.protocol import Arena, ProtocolSettings
+from hybridnav.experiment.trials import TrialJob, run_trials
 
 METRICS_SCHEMA = "hybridnav.metrics"
 METRICS_VERSION = 1

@@ -22,7 +22,7 @@ from hybridnav.experiment.ekm_tasks import (
     train,
 )
 from hybridnav.experiment.figures import draw_figures
-from hybridnav.experiment.protocol import TrialJob, run_trial
+from hybridnav.experiment.trials import TrialJob, run_trial
 from hybridnav.io.ekm_file import ModelFile, read_model
 from hybridnav.resources import data_dir
 

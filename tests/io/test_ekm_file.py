@@ -13,16 +13,9 @@ import pytest
 
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.errors import HybridNavError
-from hybridnav.experiment.protocol import (
-    Arena,
-    ProtocolSettings,
-    ReachingMetrics,
-    TrialStreams,
-    run_test,
-    start_trial,
-    train_until,
-    training_targets,
-)
+from hybridnav.experiment.assessment import ReachingMetrics, run_test
+from hybridnav.experiment.protocol import Arena, ProtocolSettings, TrialStreams
+from hybridnav.experiment.trials import start_trial, train_until, training_targets
 from hybridnav.io.ekm_file import (
     Curve,
     read_checkpoint,

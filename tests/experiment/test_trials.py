@@ -11,14 +11,10 @@ from hybridnav.control.avoid import NoAvoider
 from hybridnav.control.ekm import EKMReacher, EkmSettings
 from hybridnav.control.fusion import WeightedFusion
 from hybridnav.errors import HybridNavError
-from hybridnav.experiment.protocol import (
-    Arena,
-    ProtocolSettings,
-    ReachingMetrics,
-    TargetSequence,
+from hybridnav.experiment.assessment import ReachingMetrics, run_test
+from hybridnav.experiment.protocol import Arena, ProtocolSettings, TargetSequence, TrialStreams
+from hybridnav.experiment.trials import (
     TrialJob,
-    TrialStreams,
-    run_test,
     run_trial,
     start_trial,
     train_until,
