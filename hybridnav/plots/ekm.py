@@ -297,7 +297,13 @@ def figure_4(curves: Mapping[str, TrainingCurve]) -> Figure:
         _mean_line(ax, steps / scale, error * 1000.0, key, styles[key], markers=True)
 
     ax.set_xlim(min_steps / scale, max_steps / scale)
-    ax.set_ylim(bottom=0.0)
+    errors_mm = np.concatenate([error.ravel() for _, error in checked.values()]) * 1000.0
+    positive = errors_mm[np.isfinite(errors_mm) & (errors_mm > 0)]
+    if positive.size and positive.max() > 100.0 * positive.min():
+        # an untrained map runs metres off: a linear axis would flatten the millimetres
+        ax.set_yscale("log")
+    else:
+        ax.set_ylim(bottom=0.0)
     x_label = "training steps"
     if power:
         x_label += rf" ($\times 10^{{{power}}}$)"
