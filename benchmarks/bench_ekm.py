@@ -24,7 +24,7 @@ import time
 from hybridnav.control.avoid import NoAvoider
 from hybridnav.control.ekm import EKMReacher, EkmSettings
 from hybridnav.control.fusion import WeightedFusion
-from hybridnav.experiment.assessment import evaluation_of
+from hybridnav.experiment.assessment import evaluation_of, run_test
 from hybridnav.experiment.protocol import Arena, ProtocolSettings, TargetSequence, TrialStreams
 from hybridnav.experiment.trials import (
     TrialJob,
@@ -56,6 +56,7 @@ def single_trial(mapping: str, steps: int) -> None:
     trial = start_trial(settings, arena(), streams)
     targets = training_targets(streams, protocol)
     train_until(trial, 10, targets, arena(), protocol)  # loads the compiled code
+    run_test(trial.model, arena(), ProtocolSettings(test_targets=1), streams)
     trial = start_trial(settings, arena(), streams)
     start = time.perf_counter()
     train_until(trial, steps, targets, arena(), protocol)

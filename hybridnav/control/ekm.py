@@ -202,10 +202,11 @@ class EkmModel:
     control_matrices: FloatArray
     direct_outputs: FloatArray
     updates: int = 0
-    _packed: FloatArray = field(init=False, repr=False)
+    packed: FloatArray = field(init=False, repr=False)
+    """``settings.packed()``, computed once: the vector the compiled steps read."""
 
     def __post_init__(self) -> None:
-        self._packed = self.settings.packed()
+        self.packed = self.settings.packed()
 
     @classmethod
     def initial(cls, settings: EkmSettings, rng: np.random.Generator) -> EkmModel:
@@ -241,7 +242,7 @@ class EkmModel:
             self.sensory_weights,
             self.control_matrices,
             self.direct_outputs,
-            self._packed,
+            self.packed,
         )
         return WheelSpeeds(left, right)
 
@@ -256,7 +257,7 @@ class EkmModel:
             self.control_matrices,
             self.direct_outputs,
             self.lattice,
-            self._packed,
+            self.packed,
             float(self.updates),
         )
         self.updates += 1
@@ -360,7 +361,7 @@ class EKMReacher:
             c_p.right_mps,
             draws[0],
             draws[1],
-            self.model._packed,
+            self.model.packed,
             float(self.model.updates),
         )
         return WheelSpeeds(left, right)

@@ -16,6 +16,7 @@ from hybridnav.experiment.protocol import Arena, ProtocolSettings, TargetSequenc
 from hybridnav.experiment.trials import (
     TrialJob,
     run_trial,
+    run_trials,
     start_trial,
     train_until,
     training_targets,
@@ -216,3 +217,39 @@ def test_resumed_trial_is_bit_identical(open_field, tmp_path: Path) -> None:
 def test_bad_protocol_settings_are_named(field: str, value: object, message: str) -> None:
     with pytest.raises(HybridNavError, match=message):
         ProtocolSettings(**{field: value})  # type: ignore[arg-type]
+
+
+@pytest.mark.slow
+def test_paper_scale_protocol_meets_the_targets(open_field) -> None:
+    """5 trials x 100,000 steps per mapping, as ``hnav train`` runs them (about 25 s).
+
+    The issue's accuracy targets for the indirect map, and better than direct on each.
+    """
+    from hybridnav.experiment.assessment import evaluation_of
+
+    protocol = ProtocolSettings()
+    direct = EkmSettings(
+        mapping="direct",
+        direction_band_rad=0.3,
+        exploration_initial_mps=0.03,
+        exploration_final_mps=0.03,
+    )
+    found = {}
+    for name, settings in (("indirect", EkmSettings()), ("direct", direct)):
+        jobs = [
+            TrialJob(settings, _arena(open_field), protocol, 0, r, final_evaluation=True)
+            for r in range(protocol.n_trials)
+        ]
+        outcomes = run_trials(jobs, protocol.n_workers(), progress=False)
+        found[name] = evaluation_of(
+            [o.final for o in outcomes if o.final], [o.model for o in outcomes]
+        )
+    k5, k25 = protocol.epsilons_m.index(0.005), protocol.epsilons_m.index(0.025)
+    indirect, baseline = found["indirect"].pooled, found["direct"].pooled
+    assert indirect.mean_positioning_error_m <= 0.003
+    assert indirect.reach_probability[k5] >= 0.95
+    assert indirect.reach_probability[k25] >= 0.99
+    assert indirect.mean_positioning_error_m < baseline.mean_positioning_error_m
+    assert indirect.reach_probability[k5] > baseline.reach_probability[k5]
+    assert indirect.time_to_target_steps_per_m[k25] < baseline.time_to_target_steps_per_m[k25]
+    assert max(found["indirect"].max_distance_m) > max(found["direct"].max_distance_m)
