@@ -21,23 +21,19 @@ import sys
 import tempfile
 import time
 
-from hybridnav.control.avoid import NoAvoider
-from hybridnav.control.ekm import EKMReacher, EkmSettings
-from hybridnav.control.fusion import WeightedFusion
+from hybridnav.control.ekm import EkmSettings
 from hybridnav.experiment.assessment import evaluation_of, run_test
-from hybridnav.experiment.protocol import Arena, ProtocolSettings, TargetSequence, TrialStreams
+from hybridnav.experiment.protocol import Arena, ProtocolSettings, TrialStreams
 from hybridnav.experiment.trials import (
     TrialJob,
     run_trial,
     run_trials,
     start_trial,
+    train_in_runtime,
     train_until,
     training_targets,
 )
 from hybridnav.robot.spec import RobotSpec
-from hybridnav.runtime.scheduler import Runtime, RuntimeSettings
-from hybridnav.signals import Pose
-from hybridnav.sim.kinematic import KinematicBackend
 from hybridnav.world.files import load_world, resolve_world
 
 
@@ -72,22 +68,8 @@ def runtime_training(steps: int) -> None:
     protocol = ProtocolSettings(n_trials=1, train_steps=steps)
     streams = TrialStreams.of(0, 0)
     model = start_trial(EkmSettings(), arena(), streams).model
-    runtime = Runtime(
-        KinematicBackend(),
-        TargetSequence(training_targets(streams, protocol)),
-        EKMReacher.from_model(model),
-        NoAvoider(),
-        WeightedFusion(1.0),
-        RobotSpec(),
-        RuntimeSettings(
-            checkpoint_tolerance_m=protocol.train_tolerance_m,
-            goal_tolerance_m=protocol.train_tolerance_m,
-            checkpoint_step_cap=protocol.train_step_cap,
-            learn=True,
-        ),
-    )
     start = time.perf_counter()
-    runtime.run(world, streams.generator("run"), steps * 1024, start=Pose(0.0, 0.0, 0.0))
+    train_in_runtime(model, RobotSpec(), world, protocol, streams, steps)
     per_step = (time.perf_counter() - start) / steps
     emit("runtime_training_per_step", per_step * 1e6, "us")
     emit("runtime_training_100k_steps_estimate", per_step * 100_000, "s")

@@ -459,40 +459,16 @@ def test_kernel(
             for _ in range(chunks_per_step):
                 _shaped(target, left, right, motor_draws[row], robot)
                 row += 1
-                elapsed, best = _track(
-                    state,
-                    target,
-                    n_sub,
-                    dt_s,
-                    robot,
-                    tx,
-                    ty,
-                    epsilons_m,
-                    first_steps[i],
-                    elapsed,
-                    best,
-                    steps_per_substep,
-                )
+                elapsed, best = _track(state, target, n_sub, dt_s, robot, tx, ty, epsilons_m,
+                                       first_steps[i], elapsed, best, steps_per_substep)  # fmt: skip
         # coast to rest with c = 0, checking the wheels at every chunk as the runtime does
         for _ in range(256):
             if max(abs(state[S_LEFT]), abs(state[S_RIGHT])) < stop_speed_mps:
                 break
             _shaped(target, 0.0, 0.0, motor_draws[row], robot)
             row += 1
-            elapsed, best = _track(
-                state,
-                target,
-                n_sub,
-                dt_s,
-                robot,
-                tx,
-                ty,
-                epsilons_m,
-                first_steps[i],
-                elapsed,
-                best,
-                steps_per_substep,
-            )
+            elapsed, best = _track(state, target, n_sub, dt_s, robot, tx, ty, epsilons_m,
+                                   first_steps[i], elapsed, best, steps_per_substep)  # fmt: skip
         final_m[i] = math.hypot(tx - state[S_X], ty - state[S_Y])
         closest_m[i] = best
         ticks[i] = n_ticks

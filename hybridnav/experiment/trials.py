@@ -18,12 +18,17 @@ from hybridnav.experiment.assessment import (
 from hybridnav.experiment.protocol import (
     Arena,
     ProtocolSettings,
+    TargetSequence,
     TrialStreams,
     disc_targets,
     parallel_map,
 )
-from hybridnav.signals import FloatArray
+from hybridnav.protocols import SimBackend
+from hybridnav.robot.spec import RobotSpec
+from hybridnav.runtime.scheduler import RunResult
+from hybridnav.signals import FloatArray, Pose
 from hybridnav.sim.noise import NoiseRows
+from hybridnav.world.model import World
 
 
 @dataclass(slots=True, eq=False)
@@ -273,3 +278,41 @@ def run_trials(jobs: Sequence[TrialJob], workers: int, progress: bool = True) ->
     ``progress`` prints a line per test from wherever the trial runs.
     """
     return parallel_map(_run_trial_printing if progress else _run_trial_quietly, jobs, workers)
+
+
+def train_in_runtime(
+    model: EkmModel,
+    robot: RobotSpec,
+    world: World,
+    protocol: ProtocolSettings,
+    streams: TrialStreams,
+    steps: int,
+    sim: SimBackend | None = None,
+) -> RunResult:
+    """``steps`` training steps of ``model`` (in place) by the runtime itself.
+
+    The reference :func:`train_until` must match: the trial's targets as checkpoints, each
+    given up after ``train_step_cap`` ticks, no avoider, beta = 1, learning on, the trial's
+    run and exploration streams.  ``sim`` defaults to the kinematic backend.
+    """
+    from hybridnav.control.avoid import NoAvoider
+    from hybridnav.control.ekm import EKMReacher
+    from hybridnav.control.fusion import WeightedFusion
+    from hybridnav.runtime.scheduler import Runtime, RuntimeSettings
+    from hybridnav.sim.kinematic import KinematicBackend
+
+    runtime = Runtime(
+        sim or KinematicBackend(),
+        TargetSequence(training_targets(streams, protocol)),
+        EKMReacher.from_model(model, streams.generator("explore")),
+        NoAvoider(),
+        WeightedFusion(1.0),
+        robot,
+        RuntimeSettings(
+            checkpoint_tolerance_m=protocol.train_tolerance_m,
+            goal_tolerance_m=protocol.train_tolerance_m,
+            checkpoint_step_cap=protocol.train_step_cap,
+            learn=True,
+        ),
+    )
+    return runtime.run(world, streams.generator("run"), steps * 1024, start=Pose(0.0, 0.0, 0.0))

@@ -2,30 +2,27 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from hybridnav.control.avoid import NoAvoider
-from hybridnav.control.ekm import EKMReacher, EkmSettings
-from hybridnav.control.fusion import WeightedFusion
+from hybridnav.control.ekm import EkmSettings
 from hybridnav.errors import HybridNavError
 from hybridnav.experiment.assessment import ReachingMetrics, run_test
-from hybridnav.experiment.protocol import Arena, ProtocolSettings, TargetSequence, TrialStreams
+from hybridnav.experiment.protocol import Arena, ProtocolSettings, TrialStreams
 from hybridnav.experiment.trials import (
     TrialJob,
     run_trial,
     run_trials,
     start_trial,
+    train_in_runtime,
     train_until,
     training_targets,
 )
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.runtime.events import EventKind
-from hybridnav.runtime.scheduler import Runtime, RuntimeSettings
-from hybridnav.signals import Pose
-from hybridnav.sim.kinematic import KinematicBackend
 from hybridnav.world.files import load_world, resolve_world
 
 
@@ -62,23 +59,7 @@ def test_compiled_training_gives_the_runtimes_arrays(
     trace = np.zeros((steps, 5))
     train_until(trial, steps, targets, arena, protocol, trace)
 
-    runtime = Runtime(
-        KinematicBackend(),
-        TargetSequence(targets),
-        EKMReacher.from_model(reference, streams.generator("explore")),
-        NoAvoider(),
-        WeightedFusion(1.0),
-        RobotSpec(),
-        RuntimeSettings(
-            checkpoint_tolerance_m=protocol.train_tolerance_m,
-            goal_tolerance_m=protocol.train_tolerance_m,
-            checkpoint_step_cap=protocol.train_step_cap,
-            learn=True,
-        ),
-    )
-    result = runtime.run(
-        open_field, streams.generator("run"), steps * 1024, start=Pose(0.0, 0.0, 0.0)
-    )
+    result = train_in_runtime(reference, RobotSpec(), open_field, protocol, streams, steps)
     assert result.events is not None
     reach = result.events.event == EventKind.REACH
     np.testing.assert_array_equal(result.events.pose[reach], trace[:, :3])
@@ -158,31 +139,10 @@ def test_resumed_trial_is_bit_identical(open_field, tmp_path: Path) -> None:
     arena = _arena(open_field)
     job = TrialJob(EkmSettings(), arena, protocol, seed=5, trial=0)
     whole = run_trial(job)
-    checkpoint = str(tmp_path / "trial_0.h5")
-    killed = TrialJob(
-        EkmSettings(),
-        arena,
-        protocol,
-        seed=5,
-        trial=0,
-        checkpoint=checkpoint,
-        fingerprint="f",
-        stop_after_step=300,
-    )
-    partial = run_trial(killed)
+    checkpointed = replace(job, checkpoint=str(tmp_path / "trial_0.h5"), fingerprint="f")
+    partial = run_trial(replace(checkpointed, stop_after_step=300))
     assert partial.steps_done == 300
-    resumed = run_trial(
-        TrialJob(
-            EkmSettings(),
-            arena,
-            protocol,
-            seed=5,
-            trial=0,
-            checkpoint=checkpoint,
-            fingerprint="f",
-            resume=True,
-        )
-    )
+    resumed = run_trial(replace(checkpointed, resume=True))
     assert resumed.curve_steps == whole.curve_steps == [0, 300, 600, 900]
     for name in ("sensory_weights", "control_matrices", "direct_outputs"):
         np.testing.assert_array_equal(getattr(resumed.model, name), getattr(whole.model, name))
@@ -191,18 +151,7 @@ def test_resumed_trial_is_bit_identical(open_field, tmp_path: Path) -> None:
         c.mean_positioning_error_m for c in whole.curve
     ]
     with pytest.raises(HybridNavError, match="fingerprint"):
-        run_trial(
-            TrialJob(
-                EkmSettings(),
-                arena,
-                protocol,
-                seed=5,
-                trial=0,
-                checkpoint=checkpoint,
-                fingerprint="other",
-                resume=True,
-            )
-        )
+        run_trial(replace(checkpointed, fingerprint="other", resume=True))
 
 
 @pytest.mark.parametrize(
