@@ -22,6 +22,7 @@ from hybridnav.control._ekm_compiled import ekm_command, ekm_learn, explored
 from hybridnav.control.ekm_params import E_EXPLORE_INITIAL
 from hybridnav.robot.kinematics import drive_step
 from hybridnav.robot.motors import shape_command
+from hybridnav.robot.sensing import sensed_point
 from hybridnav.sim._kernel import advance_kernel
 from hybridnav.sim.params import (
     P_ACCEL,
@@ -46,10 +47,11 @@ drop_stale_cache(
         _ROOT / "control" / "_ekm_compiled.py",
         _ROOT / "control" / "ekm_equations.py",
         _ROOT / "control" / "ekm_params.py",
-        *(_ROOT / "robot" / f for f in ("motors.py", "kinematics.py", "ir.py")),
+        *(_ROOT / "robot" / f for f in ("motors.py", "kinematics.py", "ir.py", "sensing.py")),
     ],
 )
 _drive_step = njit(cache=True)(drive_step)
+_sensed_point = njit(cache=True)(sensed_point)
 _shape_command = njit(cache=True)(shape_command)
 
 # trial state vector (float64): pose and wheels, then the tick's bookkeeping
@@ -64,23 +66,6 @@ N_STATE = 18
 REACHER_EKM, REACHER_ORACLE, REACHER_ORACLE_FORWARD = 0, 1, 2
 STOP_RADIUS, STOP_COAST = 0, 1
 STOP_RULES = {"radius": STOP_RADIUS, "coast": STOP_COAST}
-
-
-@njit(cache=True)
-def _wrap(angle):
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
-@njit(cache=True)
-def _sense(x, y, heading, cx, cy, direction_noise, distance_noise, draw0, draw1):
-    """:func:`hybridnav.robot.sensing.sense_checkpoint`, the same arithmetic."""
-    dx = cx - x
-    dy = cy - y
-    alpha = math.atan2(dy, dx) - heading
-    d = math.sqrt(dx * dx + dy * dy)
-    alpha += direction_noise * draw0
-    d *= 1.0 + distance_noise * draw1
-    return _wrap(alpha), max(d, 0.0)
 
 
 @njit(cache=True)
@@ -119,10 +104,17 @@ SENSE_RESERVE = 64
 @njit(cache=True)
 def _learn_from_move(state, weights, matrices, outputs, lattice, params):
     """Steps 3-6 of §2.3: v is where the robot is now, seen from where the last tick was."""
-    dx = state[S_X] - state[S_LAST_X]
-    dy = state[S_Y] - state[S_LAST_Y]
-    v_alpha = _wrap(math.atan2(dy, dx) - state[S_LAST_HEADING])
-    v_d = math.sqrt(dx * dx + dy * dy)
+    v_alpha, v_d = _sensed_point(
+        state[S_LAST_X],
+        state[S_LAST_Y],
+        state[S_LAST_HEADING],
+        state[S_X],
+        state[S_Y],
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    )
     ekm_learn(
         v_alpha,
         v_d,
@@ -165,7 +157,7 @@ def _tick_command(
             continue
         if used[1] >= sense_draws.shape[0]:
             raise ValueError("train_kernel: more targets passed in one tick than reserved")
-        alpha, d = _sense(
+        alpha, d = _sensed_point(
             state[S_X],
             state[S_Y],
             state[S_HEADING],
@@ -419,7 +411,7 @@ def test_kernel(
         n_ticks = 0
         capped[i] = 0.0
         while True:
-            alpha, d = _sense(
+            alpha, d = _sensed_point(
                 state[S_X],
                 state[S_Y],
                 state[S_HEADING],

@@ -7,7 +7,31 @@ import math
 import numpy as np
 
 from hybridnav.robot.spec import RobotSpec
-from hybridnav.signals import FloatArray, Pose, SensoryInput, wrap_angle
+from hybridnav.signals import FloatArray, Pose, SensoryInput
+
+
+def sensed_point(
+    x_m: float,
+    y_m: float,
+    heading_rad: float,
+    point_x_m: float,
+    point_y_m: float,
+    direction_noise_rad: float,
+    distance_noise_rel: float,
+    draw_direction: float,
+    draw_distance: float,
+) -> tuple[float, float]:
+    """(alpha [rad], d [m]) of a point seen from a pose, with scaled Gaussian noise.
+
+    Scalar, so the compiled trial loop (:mod:`hybridnav.experiment._trial_kernel`) compiles
+    this very function; with zero noise it is the exact egocentric (alpha, d).
+    """
+    dx = point_x_m - x_m
+    dy = point_y_m - y_m
+    alpha = math.atan2(dy, dx) - heading_rad + direction_noise_rad * draw_direction
+    # sqrt, not hypot: CPython's hypot and the compiled one round differently
+    d = math.sqrt(dx * dx + dy * dy) * (1.0 + distance_noise_rel * draw_distance)
+    return (alpha + math.pi) % (2.0 * math.pi) - math.pi, max(d, 0.0)
 
 
 def sense_checkpoint(
@@ -17,15 +41,19 @@ def sense_checkpoint(
 
     ``draws`` are two pre-drawn standard normals, so the caller's Generator fixes the noise.
     """
-    dx = float(checkpoint_xy_m[0]) - pose.x_m
-    dy = float(checkpoint_xy_m[1]) - pose.y_m
-    alpha = math.atan2(dy, dx) - pose.heading_rad
-    # sqrt, not hypot: the compiled training loop must get the very same float
-    d = math.sqrt(dx * dx + dy * dy)
-    if robot.noise:
-        alpha += robot.checkpoint_direction_noise_rad * float(draws[0])
-        d *= 1.0 + robot.checkpoint_distance_noise_rel * float(draws[1])
-    return SensoryInput(wrap_angle(alpha), max(d, 0.0))
+    noise = robot.noise_scale()
+    alpha, d = sensed_point(
+        pose.x_m,
+        pose.y_m,
+        pose.heading_rad,
+        float(checkpoint_xy_m[0]),
+        float(checkpoint_xy_m[1]),
+        noise * robot.checkpoint_direction_noise_rad,
+        noise * robot.checkpoint_distance_noise_rel,
+        float(draws[0]),
+        float(draws[1]),
+    )
+    return SensoryInput(alpha, d)
 
 
 def sensing_draws(rng: np.random.Generator, n: int) -> FloatArray:
