@@ -21,17 +21,13 @@ from hybridnav._numba_cache import drop_stale_cache
 from hybridnav.control._ekm_compiled import ekm_command, ekm_learn, explored
 from hybridnav.control.ekm_params import E_EXPLORE_INITIAL
 from hybridnav.robot.kinematics import drive_step
-from hybridnav.robot.motors import shape_command
+from hybridnav.robot.motors import LAG
 from hybridnav.robot.sensing import sensed_point
-from hybridnav.sim._kernel import advance_kernel
+from hybridnav.sim._kernel import advance_packed, shaped_command
 from hybridnav.sim.params import (
     P_ACCEL,
     P_MAX_SPEED,
     P_MOTOR_MODEL,
-    P_MOTOR_NOISE,
-    P_RADIUS,
-    P_RESOLUTION,
-    P_SLIDE,
     P_TAU,
     P_WHEEL_BASE,
 )
@@ -52,7 +48,6 @@ drop_stale_cache(
 )
 _drive_step = njit(cache=True)(drive_step)
 _sensed_point = njit(cache=True)(sensed_point)
-_shape_command = njit(cache=True)(shape_command)
 
 # trial state vector (float64): pose and wheels, then the tick's bookkeeping
 S_X, S_Y, S_HEADING, S_LEFT, S_RIGHT = 0, 1, 2, 3, 4
@@ -64,37 +59,9 @@ N_STATE = 18
 
 # reacher kinds of the test loop
 REACHER_EKM, REACHER_ORACLE, REACHER_ORACLE_FORWARD = 0, 1, 2
+REACHERS = {"ekm": REACHER_EKM, "oracle": REACHER_ORACLE, "oracle_forward": REACHER_ORACLE_FORWARD}
 STOP_RADIUS, STOP_COAST = 0, 1
 STOP_RULES = {"radius": STOP_RADIUS, "coast": STOP_COAST}
-
-
-@njit(cache=True)
-def _shaped(target, left, right, draws, robot):
-    """Into ``target``: what the backend's ``advance`` sends the motors (shaped, noisy)."""
-    target[0] = _shape_command(left, robot[P_MAX_SPEED], robot[P_RESOLUTION])
-    target[1] = _shape_command(right, robot[P_MAX_SPEED], robot[P_RESOLUTION])
-    target[0] *= 1.0 + robot[P_MOTOR_NOISE] * draws[0]
-    target[1] *= 1.0 + robot[P_MOTOR_NOISE] * draws[1]
-
-
-@njit(cache=True)
-def _advance(state, target, n_sub, dt_s, t0_s, robot, segments, circles, moving):
-    return advance_kernel(
-        state,
-        target,
-        n_sub,
-        dt_s,
-        t0_s,
-        int(robot[P_MOTOR_MODEL]),
-        robot[P_TAU],
-        robot[P_ACCEL],
-        robot[P_WHEEL_BASE],
-        robot[P_RADIUS],
-        robot[P_SLIDE] > 0.5,
-        segments,
-        circles,
-        moving,
-    )
 
 
 SENSE_RESERVE = 64
@@ -263,9 +230,9 @@ def train_kernel(
         c_left = 1.0 * left + 0.0 * 0.0
         c_right = 1.0 * right + 0.0 * 0.0
         for _ in range(chunks_per_step):
-            _shaped(target, c_left, c_right, motor_draws[used[0]], robot)
+            shaped_command(target, c_left, c_right, motor_draws[used[0]], robot)
             used[0] += 1
-            _advance(
+            advance_packed(
                 state,  # advance_kernel reads and writes its first five entries only
                 target,
                 n_sub,
@@ -283,7 +250,7 @@ def train_kernel(
 @njit(cache=True)
 def _rest_point(left, right, robot):
     """Where the robot comes to rest, in its own frame, if both wheels are told 0 now."""
-    if int(robot[P_MOTOR_MODEL]) == 0:
+    if int(robot[P_MOTOR_MODEL]) == LAG:
         # first-order lag: each wheel travels v tau while its speed decays, the ratio of the
         # wheels stays fixed, so the path is the arc of both speeds held for tau
         x, y, _ = _drive_step(0.0, 0.0, 0.0, left, right, robot[P_TAU], robot[P_WHEEL_BASE])
@@ -326,7 +293,7 @@ def oracle_command(state, target_x, target_y, robot, reach_ms, predict_substep_m
                 trial[0], trial[1], trial[2] = 0.0, 0.0, 0.0
                 trial[3], trial[4] = state[S_LEFT], state[S_RIGHT]
                 target[0], target[1] = cl, cr
-                _advance(
+                advance_packed(
                     trial, target, n_sub, dt_s, 0.0, robot, empty_segments, empty_circles, moving
                 )
                 d = math.hypot(trial[0] - target_x, trial[1] - target_y)
@@ -343,7 +310,7 @@ def _track(state, target, n_sub, dt_s, robot, tx, ty, epsilons_m, first, elapsed
     circles = np.zeros((0, 3))
     moving = np.zeros((0, 7))
     for _ in range(n_sub):
-        _advance(state, target, 1, dt_s, 0.0, robot, segments, circles, moving)
+        advance_packed(state, target, 1, dt_s, 0.0, robot, segments, circles, moving)
         elapsed += 1
         here = math.hypot(tx - state[S_X], ty - state[S_Y])
         best = min(best, here)
@@ -449,7 +416,7 @@ def test_kernel(
                 left, right = ekm_command(alpha, d, weights, matrices, outputs, params)
             n_ticks += 1
             for _ in range(chunks_per_step):
-                _shaped(target, left, right, motor_draws[row], robot)
+                shaped_command(target, left, right, motor_draws[row], robot)
                 row += 1
                 elapsed, best = _track(state, target, n_sub, dt_s, robot, tx, ty, epsilons_m,
                                        first_steps[i], elapsed, best, steps_per_substep)  # fmt: skip
@@ -457,7 +424,7 @@ def test_kernel(
         for _ in range(256):
             if max(abs(state[S_LEFT]), abs(state[S_RIGHT])) < stop_speed_mps:
                 break
-            _shaped(target, 0.0, 0.0, motor_draws[row], robot)
+            shaped_command(target, 0.0, 0.0, motor_draws[row], robot)
             row += 1
             elapsed, best = _track(state, target, n_sub, dt_s, robot, tx, ty, epsilons_m,
                                    first_steps[i], elapsed, best, steps_per_substep)  # fmt: skip

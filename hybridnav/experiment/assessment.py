@@ -50,11 +50,6 @@ def run_test(
     """One §3.1 test of ``model`` (or of an oracle) with learning off."""
     from hybridnav.experiment import _trial_kernel as kernel
 
-    kinds = {
-        "ekm": kernel.REACHER_EKM,
-        "oracle": kernel.REACHER_ORACLE,
-        "oracle_forward": kernel.REACHER_ORACLE_FORWARD,
-    }
     targets_rng, motor_rng, sense_rng = streams.generator("test").spawn(3)
     n = protocol.test_targets
     targets = disc_targets(targets_rng, n, protocol.test_disc_radius_m)
@@ -74,11 +69,11 @@ def run_test(
     state = np.zeros(kernel.N_STATE)
     kernel.test_kernel(
         state,
-        kinds[reacher],
+        kernel.REACHERS[reacher],
         model.sensory_weights,
         model.control_matrices,
         model.direct_outputs,
-        model.settings.packed(),
+        model.packed,
         arena.robot,
         arena.sensing_noise,
         targets,

@@ -35,7 +35,6 @@ from hybridnav.world.geometry import solid_geometry
 from hybridnav.world.model import World
 
 STOP_RULES = ("radius", "coast")
-REACHERS = ("ekm", "oracle", "oracle_forward")
 DEFAULT_EPSILONS_M = tuple(round(0.001 * k, 3) for k in range(1, 26))
 
 

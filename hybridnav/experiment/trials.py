@@ -108,7 +108,6 @@ def train_until(
     from hybridnav.experiment import _trial_kernel as kernel
 
     model = trial.model
-    packed = model.settings.packed()
     used = np.zeros(3, dtype=np.int64)
     while trial.steps_done < until_step:
         n = min(protocol.chunk_steps, until_step - trial.steps_done)
@@ -129,7 +128,7 @@ def train_until(
                 model.control_matrices,
                 model.direct_outputs,
                 model.lattice,
-                packed,
+                model.packed,
                 arena.robot,
                 arena.sensing_noise,
                 targets,

@@ -258,6 +258,36 @@ def ir_kernel(
 
 
 @njit(cache=True)
+def shaped_command(target, left_mps, right_mps, motor_draws, params):
+    """Into ``target``: the wheel command the motors get, shaped to c* and with motor noise."""
+    target[0] = _shape_command(left_mps, params[P_MAX_SPEED], params[P_RESOLUTION])
+    target[1] = _shape_command(right_mps, params[P_MAX_SPEED], params[P_RESOLUTION])
+    for w in range(2):
+        target[w] *= 1.0 + params[P_MOTOR_NOISE] * motor_draws[w]
+
+
+@njit(cache=True)
+def advance_packed(state, target, n_substeps, dt_s, t0_s, params, segments, circles, moving):
+    """:func:`advance_kernel` with the robot's parameters read from the packed vector."""
+    return advance_kernel(
+        state,
+        target,
+        n_substeps,
+        dt_s,
+        t0_s,
+        int(params[P_MOTOR_MODEL]),
+        params[P_TAU],
+        params[P_ACCEL],
+        params[P_WHEEL_BASE],
+        params[P_RADIUS],
+        params[P_SLIDE] > 0.5,
+        segments,
+        circles,
+        moving,
+    )
+
+
+@njit(cache=True)
 def step_kernel(
     state,
     left_mps,
@@ -282,25 +312,9 @@ def step_kernel(
     One compiled call per event keeps the Python overhead of a 128 ms tick to a few us.
     """
     target = np.empty(2)
-    target[0] = _shape_command(left_mps, params[P_MAX_SPEED], params[P_RESOLUTION])
-    target[1] = _shape_command(right_mps, params[P_MAX_SPEED], params[P_RESOLUTION])
-    for w in range(2):
-        target[w] *= 1.0 + params[P_MOTOR_NOISE] * motor_draws[w]
-    contact = advance_kernel(
-        state,
-        target,
-        n_substeps,
-        dt_s,
-        t0_s,
-        int(params[P_MOTOR_MODEL]),
-        params[P_TAU],
-        params[P_ACCEL],
-        params[P_WHEEL_BASE],
-        params[P_RADIUS],
-        params[P_SLIDE] > 0.5,
-        segments[:, :4],
-        circles[:, :3],
-        moving,
+    shaped_command(target, left_mps, right_mps, motor_draws, params)
+    contact = advance_packed(
+        state, target, n_substeps, dt_s, t0_s, params, segments[:, :4], circles[:, :3], moving
     )
     noise = np.empty(ir_draws.shape[0])
     for k in range(ir_draws.shape[0]):
