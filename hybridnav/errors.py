@@ -11,7 +11,7 @@ from __future__ import annotations
 import difflib
 import math
 import sys
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 
 EXIT_USER_ERROR = 2
@@ -64,3 +64,12 @@ def check_number(
         if not ok:
             raise HybridNavError(f"{where}: must be {text} {bound}, got {value!r}")
     return number
+
+
+def reject_unknown_keys(
+    params: Iterable[str], names: Sequence[str], where: str, what: str = "key"
+) -> None:
+    """Raise naming the first of ``params`` not among ``names`` (``where.key``) and its nearest."""
+    for key in params:
+        if key not in names:
+            raise HybridNavError(f"{where}.{key}: unknown {what}{closest(key, list(names))}")

@@ -24,7 +24,7 @@ from hybridnav.control.ekm_equations import (
     regular_lattice,
     regular_weights,
 )
-from hybridnav.errors import HybridNavError, check_number, closest
+from hybridnav.errors import HybridNavError, check_number, closest, reject_unknown_keys
 from hybridnav.plugins import reachers
 from hybridnav.signals import FloatArray, SensoryInput, WheelSpeeds
 
@@ -168,13 +168,10 @@ class EkmSettings:
     @classmethod
     def from_mapping(cls, params: dict[str, Any], source: str | None = None) -> EkmSettings:
         """Build from configured values, or from a file's (``source`` names it in errors)."""
-        names = [f.name for f in fields(cls)]
         prefix = f"{source}: " if source else ""
-        for key in params:
-            if key not in names:
-                raise HybridNavError(
-                    f"{prefix}reacher.{key}: unknown EKM setting{closest(key, names)}"
-                )
+        reject_unknown_keys(
+            params, [f.name for f in fields(cls)], f"{prefix}reacher", "EKM setting"
+        )
         try:
             return cls(**params)
         except HybridNavError as err:

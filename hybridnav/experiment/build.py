@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from hybridnav.errors import HybridNavError, closest
+from hybridnav.errors import HybridNavError, reject_unknown_keys
 from hybridnav.plugins import SLOTS
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.runtime.scheduler import Runtime, RuntimeSettings
@@ -46,10 +46,7 @@ def build_robot(cfg: DictConfig) -> RobotSpec:
 def build_settings(cfg: DictConfig) -> RuntimeSettings:
     """Module periods and trial rules from ``cfg.runtime``."""
     params = node(cfg, "runtime")
-    names = [f.name for f in fields(RuntimeSettings)]
-    for key in params:
-        if key not in names:
-            raise HybridNavError(f"runtime.{key}: unknown key{closest(key, names)}")
+    reject_unknown_keys(params, [f.name for f in fields(RuntimeSettings)], "runtime")
     return RuntimeSettings(**params)
 
 
@@ -58,10 +55,16 @@ def build_world(cfg: DictConfig) -> World:
     return load_world(resolve_world(str(cfg.world)))
 
 
-def seed_generators(seed: int, n: int) -> list[np.random.Generator]:
-    """``n`` independent generators from one seed: the only place a seed becomes randomness."""
+def check_seed(seed: object) -> int:
+    """The config's seed, which must be a non-negative integer."""
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise HybridNavError(f"seed: must be a non-negative integer, got {seed!r}")
+    return seed
+
+
+def seed_generators(seed: int, n: int) -> list[np.random.Generator]:
+    """``n`` independent generators from one seed: the only place a seed becomes randomness."""
+    check_seed(seed)
     return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
 
 

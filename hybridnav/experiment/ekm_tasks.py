@@ -21,7 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.errors import HybridNavError
 from hybridnav.experiment.assessment import Evaluation, ReachingMetrics, evaluate, evaluation_of
-from hybridnav.experiment.build import build_robot, build_settings, build_world, node
+from hybridnav.experiment.build import build_robot, build_settings, build_world, check_seed, node
 from hybridnav.experiment.protocol import Arena, ProtocolSettings
 from hybridnav.experiment.trials import TrialJob, run_trials
 
@@ -76,20 +76,13 @@ def _fingerprint(cfg: DictConfig) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def _check_seed(cfg: DictConfig) -> int:
-    seed = cfg.seed
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise HybridNavError(f"seed: must be a non-negative integer, got {seed!r}")
-    return int(seed)
-
-
 def train(cfg: DictConfig) -> Path:
     """The §3.1 training trials (``hnav train``); returns the path of ``ekm.h5``."""
     from hybridnav.experiment.tasks import output_dir
     from hybridnav.io.ekm_file import Curve, read_model, write_model
     from hybridnav.io.provenance import provenance
 
-    seed = _check_seed(cfg)
+    seed = check_seed(cfg.seed)
     protocol = build_protocol(cfg)
     arena = build_arena(cfg)
     settings = build_ekm_settings(cfg)
@@ -164,7 +157,7 @@ def evaluate_model(cfg: DictConfig) -> Path:
     from hybridnav.io.ekm_file import read_model
     from hybridnav.io.provenance import provenance
 
-    seed = _check_seed(cfg)
+    seed = check_seed(cfg.seed)
     protocol = build_protocol(cfg)
     arena = build_arena(cfg)
     model_file = read_model(str(cfg.model))

@@ -28,7 +28,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from hybridnav.errors import HybridNavError, check_number, closest
+from hybridnav.errors import HybridNavError, check_number, closest, reject_unknown_keys
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import FloatArray
 from hybridnav.world.geometry import solid_geometry
@@ -111,10 +111,7 @@ class ProtocolSettings:
     @classmethod
     def from_mapping(cls, params: dict[str, Any]) -> ProtocolSettings:
         """Build from the ``protocol`` config node, naming an unknown key."""
-        names = [f.name for f in fields(cls)]
-        for key in params:
-            if key not in names:
-                raise HybridNavError(f"protocol.{key}: unknown key{closest(key, names)}")
+        reject_unknown_keys(params, [f.name for f in fields(cls)], "protocol")
         params = dict(params)
         if "epsilons_m" in params:
             params["epsilons_m"] = tuple(params["epsilons_m"])

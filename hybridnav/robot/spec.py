@@ -12,7 +12,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from hybridnav.errors import HybridNavError, check_number, closest
+from hybridnav.errors import HybridNavError, check_number, reject_unknown_keys
 from hybridnav.robot import khepera
 from hybridnav.signals import FloatArray
 
@@ -110,10 +110,7 @@ class RobotSpec:
     @classmethod
     def from_mapping(cls, params: dict[str, Any], where: str = "robot") -> RobotSpec:
         """Build from a config mapping, naming an unknown key and its nearest valid one."""
-        names = [f.name for f in fields(cls) if f.init]
-        for key in params:
-            if key not in names:
-                raise HybridNavError(f"{where}.{key}: unknown key{closest(key, names)}")
+        reject_unknown_keys(params, [f.name for f in fields(cls) if f.init], where)
         return cls(**params)
 
     @property
