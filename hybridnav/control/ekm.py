@@ -301,35 +301,14 @@ class EKMReacher:
         exploration_final_mps: float = 0.0,
         max_wheel_speed_mps: float = 0.16,
     ) -> None:
+        given = locals()  # the settings arguments, by the names EkmSettings gives them
         self.explore_rng: np.random.Generator | None = None
         if model:
             from hybridnav.io.ekm_file import read_model
 
             self.model = read_model(model).trial_model(trial)
             return
-        settings = EkmSettings(
-            mapping=mapping,
-            rows=rows,
-            cols=cols,
-            gamma_alpha=gamma_alpha,
-            gamma_d=gamma_d,
-            direction_band_rad=direction_band_rad,
-            fallback=fallback,
-            angle_branch=angle_branch,
-            eta_initial=eta_initial,
-            eta_final=eta_final,
-            sigma_initial=sigma_initial,
-            sigma_final=sigma_final,
-            anneal_steps=anneal_steps,
-            schedule=schedule,
-            matrix_step=matrix_step,
-            normalise_epsilon=normalise_epsilon,
-            init_max_distance_m=init_max_distance_m,
-            init_matrix_scale=init_matrix_scale,
-            exploration_initial_mps=exploration_initial_mps,
-            exploration_final_mps=exploration_final_mps,
-            max_wheel_speed_mps=max_wheel_speed_mps,
-        )
+        settings = EkmSettings(**{f.name: given[f.name] for f in fields(EkmSettings)})
         check_number("reacher.init_seed", init_seed, ge=0, integer=True)
         self.model = EkmModel.initial(settings, np.random.default_rng(init_seed))
 
