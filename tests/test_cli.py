@@ -7,22 +7,13 @@ import sys
 from pathlib import Path
 
 import pytest
+from cli_helpers import hnav
 from typer.testing import CliRunner
 
 from hybridnav.cli import app
 from hybridnav.resources import data_dir
 
 runner = CliRunner()
-
-
-def hnav(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "hybridnav", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
 
 
 def test_help_lists_only_working_verbs() -> None:

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from cli_helpers import hnav
 
 from hybridnav.io.ekm_file import read_model
 
@@ -18,16 +18,6 @@ TRAIN = (
     "protocol.test_targets=4",
     "protocol.n_trials=1",
 )
-
-
-def hnav(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "hybridnav", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
 
 
 def _written(stdout: str, cwd: Path) -> list[Path]:

@@ -1,0 +1,18 @@
+"""Running ``hnav`` in a subprocess, as a user's shell would (shared by the CLI tests)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+
+def hnav(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    """``python -m hybridnav ARGS`` in ``cwd``, output captured as text."""
+    return subprocess.run(
+        [sys.executable, "-m", "hybridnav", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
