@@ -156,11 +156,16 @@ class Evaluation:
 
 def evaluate_trial(
     args: tuple[EkmModel, Arena, ProtocolSettings, int, int],
+    ekm: TargetOutcomes | None = None,
 ) -> tuple[TargetOutcomes, TargetOutcomes, TargetOutcomes]:
+    """The trial's test of the map and of both oracles on the same targets and noise.
+
+    ``ekm``: the map's test when the caller has just run it (the last test of training).
+    """
     model, arena, protocol, seed, trial = args
     streams = TrialStreams.of(seed, trial)
     return (
-        run_test(model, arena, protocol, streams, "ekm"),
+        ekm if ekm is not None else run_test(model, arena, protocol, streams, "ekm"),
         run_test(model, arena, protocol, streams, "oracle"),
         run_test(model, arena, protocol, streams, "oracle_forward"),
     )

@@ -224,13 +224,15 @@ def run_trial(job: TrialJob, progress: ProgressFn | None = None) -> TrialOutcome
         state = start_trial(job.settings, job.arena, streams, job.init_model)
     targets = training_targets(streams, protocol)
     train_s = test_s = 0.0
+    last_test = None
     for step in protocol.test_steps():
         if step < state.steps_done or (step in state.curve_steps):
             continue
         t0 = time.perf_counter()
         train_until(state, step, targets, job.arena, protocol)
         t1 = time.perf_counter()
-        metrics = ReachingMetrics.of([run_test(state.model, job.arena, protocol, streams)])
+        last_test = run_test(state.model, job.arena, protocol, streams)
+        metrics = ReachingMetrics.of([last_test])
         test_s += time.perf_counter() - t1
         train_s += t1 - t0
         state.curve_steps.append(step)
@@ -246,7 +248,10 @@ def run_trial(job: TrialJob, progress: ProgressFn | None = None) -> TrialOutcome
             break
     final = None
     if job.final_evaluation:
-        final = evaluate_trial((state.model, job.arena, protocol, job.seed, job.trial))
+        # the last test of training is the final test of the map: only the oracles remain
+        final = evaluate_trial(
+            (state.model, job.arena, protocol, job.seed, job.trial), ekm=last_test
+        )
     return TrialOutcome(
         trial=job.trial,
         model=state.model,
