@@ -21,7 +21,14 @@ from omegaconf import DictConfig, OmegaConf
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.errors import HybridNavError
 from hybridnav.experiment.assessment import Evaluation, ReachingMetrics, evaluate, evaluation_of
-from hybridnav.experiment.build import build_robot, build_settings, build_world, check_seed, node
+from hybridnav.experiment.build import (
+    build_robot,
+    build_settings,
+    build_slot,
+    build_world,
+    check_seed,
+    node,
+)
 from hybridnav.experiment.protocol import Arena, ProtocolSettings
 from hybridnav.experiment.trials import TrialJob, run_trials
 
@@ -52,12 +59,13 @@ def build_arena(cfg: DictConfig) -> Arena:
         raise HybridNavError(
             f"sim.name: the compiled §3.1 protocol runs the kinematic model, got {sim.get('name')!r}"
         )
+    backend = build_slot(cfg, "sim")  # validated, with its defaults filled in
     settings = build_settings(cfg)
     return Arena.of(
         build_robot(cfg),
         build_world(cfg),
-        int(sim.get("substep_ms", 8)),
-        str(sim.get("contact", "slide")),
+        backend.substep_ms,
+        backend.contact,
         settings.reach_period_ms,
         settings.avoid_period_ms,
     )
