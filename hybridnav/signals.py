@@ -82,14 +82,36 @@ class SensoryInput:
         return np.array([self.alpha_rad, self.d_m])
 
 
+def sensed_point(
+    x_m: float,
+    y_m: float,
+    heading_rad: float,
+    point_x_m: float,
+    point_y_m: float,
+    direction_noise_rad: float,
+    distance_noise_rel: float,
+    draw_direction: float,
+    draw_distance: float,
+) -> tuple[float, float]:
+    """(alpha [rad], d [m]) of a point seen from a pose, with scaled Gaussian noise.
+
+    Scalar, so the compiled trial loop (:mod:`hybridnav.experiment._trial_kernel`) compiles
+    this very function; with zero noise it is :func:`egocentric`.
+    """
+    dx = point_x_m - x_m
+    dy = point_y_m - y_m
+    alpha = math.atan2(dy, dx) - heading_rad + direction_noise_rad * draw_direction
+    # sqrt, not hypot: CPython's hypot and the compiled one round differently
+    d = math.sqrt(dx * dx + dy * dy) * (1.0 + distance_noise_rel * draw_distance)
+    return (alpha + math.pi) % (2.0 * math.pi) - math.pi, max(d, 0.0)
+
+
 def egocentric(pose: Pose, xy_m: Any) -> SensoryInput:
     """The point ``xy_m`` as (alpha, d) in the robot's frame at ``pose`` (u_p of §2.2)."""
-    dx = float(xy_m[0]) - pose.x_m
-    dy = float(xy_m[1]) - pose.y_m
-    # sqrt, not hypot: the compiled training loop must compute the very same v
-    return SensoryInput(
-        wrap_angle(math.atan2(dy, dx) - pose.heading_rad), math.sqrt(dx * dx + dy * dy)
+    alpha, d = sensed_point(
+        pose.x_m, pose.y_m, pose.heading_rad, float(xy_m[0]), float(xy_m[1]), 0.0, 0.0, 0.0, 0.0
     )
+    return SensoryInput(alpha, d)
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -22,7 +22,7 @@ from hybridnav.control._ekm_compiled import ekm_command, ekm_learn, explored
 from hybridnav.control.ekm_params import E_EXPLORE_INITIAL
 from hybridnav.robot.kinematics import drive_step
 from hybridnav.robot.motors import LAG
-from hybridnav.robot.sensing import sensed_point
+from hybridnav.signals import sensed_point
 from hybridnav.sim._kernel import advance_packed, shaped_command
 from hybridnav.sim.params import (
     P_ACCEL,
@@ -43,7 +43,8 @@ drop_stale_cache(
         _ROOT / "control" / "_ekm_compiled.py",
         _ROOT / "control" / "ekm_equations.py",
         _ROOT / "control" / "ekm_params.py",
-        *(_ROOT / "robot" / f for f in ("motors.py", "kinematics.py", "ir.py", "sensing.py")),
+        *(_ROOT / "robot" / f for f in ("motors.py", "kinematics.py", "ir.py")),
+        _ROOT / "signals.py",
     ],
 )
 _drive_step = njit(cache=True)(drive_step)

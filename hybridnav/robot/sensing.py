@@ -2,36 +2,10 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from hybridnav.robot.spec import RobotSpec
-from hybridnav.signals import FloatArray, Pose, SensoryInput
-
-
-def sensed_point(
-    x_m: float,
-    y_m: float,
-    heading_rad: float,
-    point_x_m: float,
-    point_y_m: float,
-    direction_noise_rad: float,
-    distance_noise_rel: float,
-    draw_direction: float,
-    draw_distance: float,
-) -> tuple[float, float]:
-    """(alpha [rad], d [m]) of a point seen from a pose, with scaled Gaussian noise.
-
-    Scalar, so the compiled trial loop (:mod:`hybridnav.experiment._trial_kernel`) compiles
-    this very function; with zero noise it is the exact egocentric (alpha, d).
-    """
-    dx = point_x_m - x_m
-    dy = point_y_m - y_m
-    alpha = math.atan2(dy, dx) - heading_rad + direction_noise_rad * draw_direction
-    # sqrt, not hypot: CPython's hypot and the compiled one round differently
-    d = math.sqrt(dx * dx + dy * dy) * (1.0 + distance_noise_rel * draw_distance)
-    return (alpha + math.pi) % (2.0 * math.pi) - math.pi, max(d, 0.0)
+from hybridnav.signals import FloatArray, Pose, SensoryInput, sensed_point
 
 
 def sense_checkpoint(
