@@ -4,9 +4,9 @@ defaults:
   - sim: kinematic
   - robot: khepera
   - runtime: paper
-  - planner: waypoints
+  - planner: cells
   - reacher: classic
-  - avoider: none
+  - avoider: braitenberg
   - fusion: weighted
   - _self_
 

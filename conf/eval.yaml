@@ -3,8 +3,11 @@ defaults:
   - base
   - protocol: paper
   - override reacher: ekm
+  - override avoider: none
   - _self_
 
 task_name: eval
 world: open_field
+fusion:
+  beta: 1.0                 # no avoider in the §3.1 test: c = c_p
 model: ???                  # the ekm.h5 to evaluate

@@ -3,9 +3,12 @@ defaults:
   - base
   - protocol: paper
   - override reacher: ekm
+  - override avoider: none
   - _self_
 
 task_name: train
 world: open_field           # obstacle-free: the paper trains there
+fusion:
+  beta: 1.0                 # no avoider while training: c = c_p
 init_model: null            # continue training this ekm.h5 (its settings apply)
 resume: null                # a train run folder: continue its killed trials from their checkpoints

@@ -41,6 +41,16 @@ def run(ctx: typer.Context) -> None:
 
 
 @app.command(context_settings=_HYDRA)
+def plan(ctx: typer.Context) -> None:
+    """Print the planner's checkpoints from the world's start to its goal; exit 3 if none.
+
+    Extra arguments are Hydra overrides, e.g. world=three_rooms_changing planner=grid
+    draw=plan.png start=[0.3,0.2].
+    """
+    _forward("plan", ctx.args)
+
+
+@app.command(context_settings=_HYDRA)
 def train(ctx: typer.Context) -> None:
     """Train EKM target reachers with the paper's §3.1 protocol; write ekm.h5 and metrics.json.
 
@@ -76,6 +86,79 @@ def figures(
         first = run_dirs[0]
         target = out or (first.parent if first.is_file() else first) / "figures"
         written = draw_figures(run_dirs, target)
+    for path in written:
+        typer.echo(f"wrote {path}")
+
+
+@app.command()
+def replay(
+    trajectory: Annotated[Path, typer.Argument(help="A trajectory.h5 written by hnav run.")],
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out", "-o", help="Folder for the figures; default: the trajectory's folder."
+        ),
+    ] = None,
+    animate: Annotated[
+        bool, typer.Option("--animate", help="Also write an animation of the run.")
+    ] = False,
+    video: Annotated[
+        str, typer.Option(help="Animation format: gif (always available) or mp4 (needs ffmpeg).")
+    ] = "gif",
+    fps: Annotated[int, typer.Option(help="Animation frames per second.")] = 20,
+) -> None:
+    """Draw a run like the paper's Figs. 7-9 (PNG and PDF), and optionally animate it."""
+    with user_errors():
+        from hybridnav.io.trajectory import read_trajectory
+        from hybridnav.plots.navigation import animate_run, save_run_figure
+
+        record = read_trajectory(trajectory)
+        target = out or trajectory.parent
+        stem = trajectory.stem.replace("trajectory", "replay") or "replay"
+        written = save_run_figure(record, target / stem)
+        if animate:
+            if video not in ("gif", "mp4"):
+                raise HybridNavError(f"--video: must be gif or mp4, got {video!r}")
+            written.append(animate_run(record, target / f"{stem}.{video}", fps=fps))
+    for path in written:
+        typer.echo(f"wrote {path}")
+
+
+_SCENARIOS = "plain_three_rooms,fig7_static_obstacle,fig8_moving_obstacle,fig9_changed_environment"
+
+
+@app.command(context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
+def robustness(
+    ctx: typer.Context,
+    seeds: Annotated[int, typer.Option(help="Seeds per scenario and variant.")] = 20,
+    scenarios: Annotated[
+        str, typer.Option(help="Comma-separated experiment names (conf/experiment).")
+    ] = _SCENARIOS,
+    variants: Annotated[
+        str, typer.Option(help="nominal (the world as shipped), randomised, or both.")
+    ] = "nominal,randomised",
+    workers: Annotated[int, typer.Option(help="Processes; 0: one per core.")] = 0,
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help="Folder; default results/robustness/<time>.")
+    ] = None,
+) -> None:
+    """Run each scenario over many seeds (and randomised worlds); write a table of outcomes.
+
+    Extra arguments are overrides applied to every scenario, e.g. model=PATH reacher=classic
+    sim.contact=stop.
+    """
+    import os
+    import time
+
+    with user_errors():
+        from hybridnav.experiment.robustness import run_sweep, scenario_configs
+
+        names = [n.strip() for n in scenarios.split(",") if n.strip()]
+        configs = scenario_configs(names, list(ctx.args))
+        target = out or Path("results/robustness") / time.strftime("%Y-%m-%d_%H-%M-%S")
+        n_workers = workers if workers > 0 else os.cpu_count() or 1
+        kinds = [v.strip() for v in variants.split(",") if v.strip()]
+        written = run_sweep(configs, seeds, kinds, n_workers, target)
     for path in written:
         typer.echo(f"wrote {path}")
 

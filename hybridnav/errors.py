@@ -15,6 +15,8 @@ from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 
 EXIT_USER_ERROR = 2
+EXIT_UNREACHABLE = 3
+"""Exit code of `hnav plan` and `hnav run` when the planner finds no way to the goal."""
 
 
 class HybridNavError(Exception):

@@ -111,11 +111,22 @@ def constructor_parameters(factory: Callable[..., Any]) -> list[str]:
 
 
 sims = Registry("sim", "hybridnav.sims", ("hybridnav.sim.kinematic",))
-planners = Registry("planner", "hybridnav.planners", ("hybridnav.plan.waypoints",))
+planners = Registry(
+    "planner",
+    "hybridnav.planners",
+    (
+        "hybridnav.plan.waypoints",
+        "hybridnav.plan.cells",
+        "hybridnav.plan.grid",
+        "hybridnav.plan.direct",
+    ),
+)
 reachers = Registry(
     "reacher", "hybridnav.reachers", ("hybridnav.control.classic", "hybridnav.control.ekm")
 )
-avoiders = Registry("avoider", "hybridnav.avoiders", ("hybridnav.control.avoid",))
+avoiders = Registry(
+    "avoider", "hybridnav.avoiders", ("hybridnav.control.avoid", "hybridnav.control.braitenberg")
+)
 fusions = Registry("fusion", "hybridnav.fusions", ("hybridnav.control.fusion",))
 
 SLOTS: dict[str, Registry] = {r.slot: r for r in (sims, planners, reachers, avoiders, fusions)}

@@ -40,3 +40,16 @@ def compose_cfg(tmp_path: Path) -> Callable[..., object]:
             return compose(verb, overrides=[*overrides, f"paths.output_dir={tmp_path}"])
 
     return _compose
+
+
+@pytest.fixture
+def sealed_world(tmp_path: Path) -> Path:
+    """The three rooms with every doorway closed: no plan can reach the goal."""
+    from hybridnav.world.files import resolve_world
+
+    text = resolve_world("three_rooms").read_text()
+    text = text.replace("open: true}", "open: false}").replace("name: three_rooms\n", "")
+    lines = [line for line in text.splitlines() if not line.startswith("checkpoints_m:")]
+    path = tmp_path / "sealed.yaml"
+    path.write_text("\n".join(lines) + "\n")
+    return path

@@ -19,9 +19,9 @@ runner = CliRunner()
 def test_help_lists_only_working_verbs() -> None:
     result = runner.invoke(app, ["--help"])
     assert result.exit_code == 0
-    for verb in ("run", "worlds", "train", "eval", "figures"):
+    for verb in ("run", "worlds", "train", "eval", "figures", "plan", "replay", "robustness"):
         assert verb in result.output
-    for missing in ("reproduce", "replay"):
+    for missing in ("reproduce",):
         assert f" {missing} " not in result.output
 
 
@@ -87,10 +87,12 @@ def test_run_writes_a_trajectory_and_prints_its_path(tmp_path: Path) -> None:
     result = hnav("run", "world=three_rooms", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert result.stdout.startswith("reached: 3 checkpoint(s)")
-    written = Path(result.stdout.strip().splitlines()[-1].removeprefix("wrote "))
-    assert written.name == "trajectory.h5"
-    assert written.is_file()
-    assert written.is_relative_to(tmp_path / "results" / "run")
+    lines = result.stdout.strip().splitlines()[-2:]
+    written = [Path(line.removeprefix("wrote ")) for line in lines]
+    assert [p.name for p in written] == ["trajectory.h5", "metrics.json"]
+    for path in written:
+        assert path.is_file()
+        assert path.is_relative_to(tmp_path / "results" / "run")
 
 
 def test_run_cfg_job_prints_the_composed_config(tmp_path: Path) -> None:

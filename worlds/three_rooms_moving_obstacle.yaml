@@ -29,7 +29,8 @@ goal_m: [1.35, 0.15]
 # the centres of the two doorways the paper's plan goes through; the goal follows them
 checkpoints_m: [[0.5, 0.35], [1.0, 0.13]]
 
-# Another Khepera (radius 0.025 m), unknown to the planner; it starts near (0.65, 0.25).
+# Another Khepera (radius 0.025 m), unknown to the planner. It starts at (0.70, 0.16) so that
+# it crosses the robot's way in the middle room about 7 s into the run, as in Fig. 8.
 moving_obstacles:
   - name: rover
     radius_m: 0.025
@@ -40,4 +41,4 @@ moving_obstacles:
       radius_m: 0.1
       angular_speed_rad_s: 0.5
       direction: anticlockwise
-      phase_rad: 3.14
+      phase_rad: 4.2

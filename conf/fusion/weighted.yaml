@@ -1,4 +1,5 @@
 # c = beta c_p + (1 - beta) c_o, Eq. 10 (hybridnav.control.fusion.WeightedFusion).
-# beta = 1 while the only avoider is `none`: any lower value would just slow target reaching.
+# 0.7: lower and c_p shrinks so far that the robot crawls into checkpoints; higher and the
+# avoider is too weak to keep it off doorway edges (README, "Navigation").
 name: weighted
-beta: 1.0
+beta: 0.7

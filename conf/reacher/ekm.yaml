@@ -1,7 +1,7 @@
 # The Extended Kohonen Map target reacher (hybridnav.control.ekm.EKMReacher, §2.2-2.3).
 # Each departure from the paper is a named option; the paper's own setting is in the comment.
 name: ekm
-model: null                         # an ekm.h5 to run (its settings then apply, not these)
+model: ${oc.select:model,null}      # an ekm.h5 to run (its settings then apply); the top-level model=PATH
 trial: null                         # which trial of the file; null: the lowest final E
 init_seed: 0                        # seeds an untrained map's random initial outputs
 mapping: indirect                   # indirect (M_i, Eq. 5) | direct (c_i, the baseline)

@@ -5,4 +5,7 @@ checkpoint_tolerance_m: 0.02       # an intermediate checkpoint (a doorway) coun
 goal_tolerance_m: 0.005            # the goal counts as reached within this (the paper's 5 mm)
 stop_speed_mps: 0.001              # after the goal the run ends once both wheels are slower than this
 learn: false                       # self-organise a learning reacher after every move (§2.3)
-checkpoint_step_cap: 0                 # give up an intermediate checkpoint after this many reach ticks (0: never)
+checkpoint_step_cap: 0             # give up an intermediate checkpoint after this many reach ticks (0: never)
+no_progress_ms: 15360              # replan from the current pose after this long without progress (0: never)
+progress_m: 0.01                   # coming this much closer to the checkpoint counts as progress
+stop_on_contact: false             # true: the first contact ends the run as `collided`

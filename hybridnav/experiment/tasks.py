@@ -7,13 +7,23 @@ outputs went.  Both stay at module level so process-based launchers can pickle t
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
+import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from hybridnav.errors import HybridNavError, user_errors
+from hybridnav.errors import EXIT_UNREACHABLE, HybridNavError, user_errors
 from hybridnav.experiment.build import build_experiment, seed_generators
+from hybridnav.runtime.scheduler import UNREACHABLE
+
+if TYPE_CHECKING:
+    from hybridnav.experiment.run_metrics import RunMetrics
+    from hybridnav.signals import FloatArray, Pose
+    from hybridnav.world.model import World
 
 
 def output_dir(cfg: DictConfig) -> Path:
@@ -26,19 +36,33 @@ def output_dir(cfg: DictConfig) -> Path:
     return out
 
 
-def run(cfg: DictConfig) -> Path:
-    """One navigation run (``hnav run``): writes ``trajectory.h5`` and returns its path."""
+def check_reacher_model(cfg: DictConfig) -> None:
+    """A navigation run with the EKM needs a trained map, unless it is learning online."""
+    reacher = cfg.get("reacher") or {}
+    if reacher.get("name") == "ekm" and not reacher.get("model") and not cfg.runtime.get("learn"):
+        raise HybridNavError(
+            "model: reacher=ekm needs a trained map: pass model=PATH (an ekm.h5 from "
+            "hnav train), or run with reacher=classic"
+        )
+
+
+def run(cfg: DictConfig) -> RunOutput:
+    """One navigation run (``hnav run``): writes ``trajectory.h5`` and ``metrics.json``."""
+    from hybridnav.experiment.run_metrics import run_metrics
+    from hybridnav.io.files import atomic_write_text
     from hybridnav.io.hdf5 import atomic_h5
     from hybridnav.io.provenance import provenance
     from hybridnav.io.trajectory import SCHEMA, SCHEMA_VERSION, TrajectoryWriter, write_run
     from hybridnav.runtime.recorder import Recorder
 
+    check_reacher_model(cfg)
     exp = build_experiment(cfg)
     horizon_ms = cfg.horizon_ms
     if not isinstance(horizon_ms, int) or isinstance(horizon_ms, bool) or horizon_ms <= 0:
         raise HybridNavError(f"horizon_ms: must be a positive integer, got {horizon_ms!r}")
     (rng,) = seed_generators(cfg.seed, 1)
-    path = output_dir(cfg) / "trajectory.h5"
+    out = output_dir(cfg)
+    path = out / "trajectory.h5"
     prov = provenance(OmegaConf.to_yaml(cfg, resolve=True), int(cfg.seed))
     with atomic_h5(path, SCHEMA, SCHEMA_VERSION, prov) as f:
         recorder = Recorder(exp.robot.n_ir, sink=TrajectoryWriter(f, exp.robot.n_ir))
@@ -54,21 +78,127 @@ def run(cfg: DictConfig) -> Path:
                 "world_name": exp.world.name,
                 "world_source": str(source),
                 "world_yaml": source.read_text() if source.is_file() else "",
+                "robot_radius_m": exp.robot.radius_m,
             },
         )
-    print(
-        f"{result.outcome}: {result.checkpoints_reached} checkpoint(s) in "
-        f"{result.duration_ms / 1000:.2f} s simulated, path {result.path_length_m:.3f} m, "
-        f"{result.contacts} contact(s)"
+        metrics = run_metrics(
+            result, exp.world, exp.robot.radius_m, f["events/t_ms"][:], f["events/pose"][:, :2]
+        )
+        group = f.create_group("metrics")
+        for key, value in metrics.as_dict().items():
+            group.attrs[key] = "none" if value is None else value
+    doc = {"schema": "hybridnav.run_metrics", "schema_version": 1, **metrics.as_dict()}
+    doc["provenance"] = prov
+    metrics_path = atomic_write_text(
+        out / "metrics.json", json.dumps(doc, indent=2, allow_nan=False) + "\n"
     )
-    return path
+    print(describe(metrics))
+    return RunOutput(path, metrics_path, metrics.outcome)
+
+
+def describe(metrics: RunMetrics) -> str:
+    """One line for the terminal: the outcome and its figures."""
+    ratio = "-" if metrics.path_ratio is None else f"{metrics.path_ratio:.2f}"
+    return (
+        f"{metrics.outcome}: {metrics.checkpoints_reached} checkpoint(s) in "
+        f"{metrics.duration_s:.2f} s simulated, path {metrics.path_length_m:.3f} m "
+        f"(x{ratio} the shortest), {metrics.contacts} contact(s), min clearance "
+        f"{1000 * metrics.min_clearance_m:.1f} mm, {metrics.replans} replan(s)"
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class RunOutput:
+    """What ``hnav run`` wrote, and how the run ended."""
+
+    trajectory: Path
+    metrics: Path
+    outcome: str
 
 
 def run_job(cfg: DictConfig) -> None:
-    """``hnav run`` under Hydra: one-line user errors, then print the output path."""
+    """``hnav run`` under Hydra: one-line user errors, then print the output paths.
+
+    An unreachable goal exits with code 3 (after writing its files) outside a sweep.
+    """
     with user_errors():
-        path = run(cfg)
-    print(f"wrote {path}")
+        written = run(cfg)
+    print(f"wrote {written.trajectory}")
+    print(f"wrote {written.metrics}")
+    if written.outcome == UNREACHABLE and not _in_sweep():
+        raise SystemExit(EXIT_UNREACHABLE)
+
+
+def _in_sweep() -> bool:
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    return HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN
+
+
+def plan(cfg: DictConfig) -> PlanOutput:
+    """The checkpoints ``hnav plan`` prints: the planner on the known world, timed."""
+    import time
+
+    from hybridnav.experiment.build import build_robot, build_slot, build_world
+    from hybridnav.signals import Pose
+
+    world = build_world(cfg)
+    build_robot(cfg)  # a bad robot config is an error here too, not only in hnav run
+    planner = build_slot(cfg, "planner")
+    start = world.start
+    if cfg.get("start") is not None:
+        raw = list(cfg.start)
+        if len(raw) not in (2, 3) or not all(isinstance(v, int | float) for v in raw):
+            raise HybridNavError(f"start: expected [x, y] or [x, y, heading], got {raw!r}")
+        start = Pose(float(raw[0]), float(raw[1]), float(raw[2]) if len(raw) == 3 else 0.0)
+    known = world.known()
+    t0 = time.perf_counter()
+    checkpoints = planner.plan(known, start, world.goal_m)
+    elapsed_ms = (time.perf_counter() - t0) * 1000.0
+    return PlanOutput(world, start, np.asarray(checkpoints).reshape(-1, 2), elapsed_ms)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class PlanOutput:
+    """A plan and what it was made from."""
+
+    world: World
+    start: Pose
+    checkpoints_m: FloatArray
+    elapsed_ms: float
+
+    @property
+    def reachable(self) -> bool:
+        """An empty plan: the planner found no way to the goal."""
+        return len(self.checkpoints_m) > 0
+
+
+def plan_job(cfg: DictConfig) -> None:
+    """``hnav plan`` under Hydra: print the checkpoints, draw them if asked; exit 3 if none."""
+    with user_errors():
+        out = plan(cfg)
+        name = cfg.planner.name
+        if not out.reachable:
+            print(
+                f"unreachable: planner {name} finds no way from ({out.start.x_m:.3f}, "
+                f"{out.start.y_m:.3f}) to the goal ({out.world.goal_m[0]:.3f}, "
+                f"{out.world.goal_m[1]:.3f}) in {out.world.name}"
+            )
+        else:
+            print(
+                f"{len(out.checkpoints_m)} checkpoint(s) from planner {name} in "
+                f"{out.world.name} ({out.elapsed_ms:.2f} ms):"
+            )
+            for i, (x, y) in enumerate(out.checkpoints_m):
+                label = "goal" if i == len(out.checkpoints_m) - 1 else f"{i + 1}"
+                print(f"  {label:>4}: ({x:.3f}, {y:.3f}) m")
+        if cfg.get("draw"):
+            from hybridnav.plots.world import save_plan_figure
+
+            print(f"wrote {save_plan_figure(out.world, out.start, out.checkpoints_m, cfg.draw)}")
+    if not out.reachable:
+        raise SystemExit(EXIT_UNREACHABLE)
 
 
 def train_job(cfg: DictConfig) -> None:
@@ -90,6 +220,7 @@ def eval_job(cfg: DictConfig) -> None:
 
 
 JOBS: dict[str, Callable[[DictConfig], None]] = {
+    "plan": plan_job,
     "run": run_job,
     "train": train_job,
     "eval": eval_job,

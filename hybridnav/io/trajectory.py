@@ -9,7 +9,8 @@ Layout (documented in the README):
                  pose (E, 3), wheels (E, 2), c_p (E, 2), c_o (E, 2), c (E, 2), ir (E, n_ir),
                  checkpoint_index (E,) int32, plan_index (E,) int32, contact (E,) bool
     /plans       t_ms (P,) int64, offset (P + 1,) int64, checkpoints_m (Q, 2): plan i is
-                 checkpoints_m[offset[i]:offset[i + 1]]
+                 checkpoints_m[offset[i]:offset[i + 1]]; reason (P,) bytes (start,
+                 world_change, no_progress)
 """
 
 from __future__ import annotations
@@ -27,6 +28,8 @@ from hybridnav.io.hdf5 import append_rows, create_appendable, open_checked, read
 from hybridnav.runtime.events import EVENT_NAMES
 from hybridnav.runtime.recorder import EventBlock
 from hybridnav.runtime.scheduler import Plan, RunResult
+from hybridnav.world.files import world_from_text
+from hybridnav.world.model import World
 
 SCHEMA = "hybridnav.trajectory"
 SCHEMA_VERSION = 1
@@ -63,7 +66,7 @@ class TrajectoryWriter:
             append_rows(dataset, getattr(block, name))
 
 
-def write_run(f: h5py.File, result: RunResult, world_attrs: Mapping[str, str]) -> None:
+def write_run(f: h5py.File, result: RunResult, world_attrs: Mapping[str, Any]) -> None:
     """Write the plans and the run's outcome into an open trajectory file."""
     plans = f.create_group("plans")
     counts = [len(p.checkpoints_m) for p in result.plans]
@@ -73,6 +76,7 @@ def write_run(f: h5py.File, result: RunResult, world_attrs: Mapping[str, str]) -
         np.vstack([p.checkpoints_m for p in result.plans]) if result.plans else np.zeros((0, 2))
     )
     plans.create_dataset("checkpoints_m", data=stacked.astype(np.float64))
+    plans.create_dataset("reason", data=np.array([p.reason for p in result.plans], dtype="S"))
     for key, value in world_attrs.items():
         f.attrs[key] = value
     f.attrs["outcome"] = result.outcome
@@ -89,6 +93,16 @@ class TrajectoryRecord:
     attrs: dict[str, Any]
     events: EventBlock
     plans: tuple[Plan, ...]
+    path: str = "<memory>"
+
+    def world(self) -> World:
+        """The world the run was in, rebuilt from the copy of its file stored in the record."""
+        text = str(self.attrs.get("world_yaml", ""))
+        if not text:
+            raise HybridNavError(
+                f"{self.path}: attribute world_yaml is empty; cannot rebuild the world"
+            )
+        return world_from_text(text, f"{self.path}:world_yaml")
 
 
 def read_trajectory(path: str | Path) -> TrajectoryRecord:
@@ -108,7 +122,13 @@ def read_trajectory(path: str | Path) -> TrajectoryRecord:
         t_ms = read_dataset(pl, "t_ms", path)
         offset = read_dataset(pl, "offset", path)
         checkpoints = read_dataset(pl, "checkpoints_m", path)
-        plans = tuple(
-            Plan(int(t), checkpoints[offset[i] : offset[i + 1]]) for i, t in enumerate(t_ms)
+        reasons = (
+            [r.decode() for r in read_dataset(pl, "reason", path)]
+            if "reason" in pl
+            else ["start"] * len(t_ms)
         )
-    return TrajectoryRecord(attrs=attrs, events=EventBlock(**columns), plans=plans)
+        plans = tuple(
+            Plan(int(t), checkpoints[offset[i] : offset[i + 1]], reasons[i])
+            for i, t in enumerate(t_ms)
+        )
+    return TrajectoryRecord(attrs=attrs, events=EventBlock(**columns), plans=plans, path=str(path))

@@ -516,3 +516,16 @@ def save_figure(fig: Figure, out_dir: Path, stem: str) -> list[Path]:
     _write_atomically(fig, png, dpi=PNG_DPI)
     _write_atomically(fig, pdf)
     return [png, pdf]
+
+
+def write_figure(fig: Figure, path: str | Path) -> Path:
+    """Write ``fig`` atomically to ``path``, its format from the suffix (png, pdf, svg)."""
+    path = Path(path)
+    if path.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise HybridNavError(f"{path}: the image must end in .png, .pdf or .svg")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise HybridNavError(f"{path}: cannot write the figure ({err})") from err
+    _write_atomically(fig, path, dpi=PNG_DPI)
+    return path

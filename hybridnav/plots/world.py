@@ -6,6 +6,8 @@ Only the CLI and the plotting commands import this module, so matplotlib stays o
 
 from __future__ import annotations
 
+from dataclasses import replace
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -16,6 +18,7 @@ from hybridnav.world.geometry import polygon_edges
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
+    from hybridnav.signals import FloatArray, Pose
     from hybridnav.world.model import Doorway, MovingObstacle, Obstacle, World
 
 # a Khepera; drawn at true size so the figure shows how tight the doorways are
@@ -146,3 +149,38 @@ def draw_world(ax: Axes, world: World, *, show_unknown: bool = True) -> Axes:
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     return ax
+
+
+def draw_checkpoints(ax: Axes, start_xy_m: FloatArray, checkpoints_m: FloatArray) -> None:
+    """The plan as dots joined by dashed lines from the start (the paper's black dots)."""
+    points = np.vstack([np.asarray(start_xy_m).reshape(1, 2), checkpoints_m.reshape(-1, 2)])
+    ax.plot(points[:, 0], points[:, 1], linestyle="--", linewidth=0.8, color="0.2", zorder=5)
+    ax.plot(checkpoints_m[:, 0], checkpoints_m[:, 1], "o", markersize=4, color="black", zorder=6)
+    for i, (x, y) in enumerate(checkpoints_m[:-1]):
+        ax.annotate(f"{i + 1}", (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
+
+
+def save_plan_figure(
+    world: World, start: Pose, checkpoints_m: FloatArray, path: str | Path
+) -> Path:
+    """Draw the known world with a plan's checkpoints and write it (atomically) to ``path``."""
+    import matplotlib.pyplot as plt
+
+    from hybridnav.plots.ekm import write_figure
+
+    path = Path(path)
+    width = world.bounds.x_max_m - world.bounds.x_min_m
+    height = world.bounds.y_max_m - world.bounds.y_min_m
+    scale = 8.0 / max(width, height)
+    fig, ax = plt.subplots(figsize=(max(width * scale, 3.0), max(height * scale, 2.5) + 0.6))
+    try:
+        draw_world(ax, replace(world, start=start, checkpoints_m=np.zeros((0, 2))))
+        if len(checkpoints_m):
+            draw_checkpoints(ax, start.xy_m, checkpoints_m)
+            ax.set_title(f"{world.name}: {len(checkpoints_m)} checkpoint(s)")
+        else:
+            ax.set_title(f"{world.name}: goal unreachable")
+        fig.tight_layout()
+        return write_figure(fig, path)
+    finally:
+        plt.close(fig)

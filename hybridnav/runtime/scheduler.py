@@ -31,6 +31,13 @@ from hybridnav.world.model import World, WorldChange
 
 REACHED = "reached"
 TIMEOUT = "timeout"
+UNREACHABLE = "unreachable"
+COLLIDED = "collided"
+OUTCOMES = (REACHED, TIMEOUT, UNREACHABLE, COLLIDED)
+
+PLAN_START = "start"
+PLAN_WORLD_CHANGE = "world_change"
+PLAN_NO_PROGRESS = "no_progress"
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,6 +54,11 @@ class RuntimeSettings:
         checkpoint_step_cap: give up an intermediate checkpoint after this many reach ticks
             toward it and take the next (0: never); §3.1's training presents its random
             targets this way, so an untrained map cannot stall on one.
+        no_progress_ms: replan from the current pose when the robot has not come
+            ``progress_m`` closer to its checkpoint for this long (0: never).
+        progress_m: the approach that counts as progress.
+        stop_on_contact: end the run with outcome ``collided`` at the first contact (false:
+            count contacts and carry on, as the robot's bumper-less body slides off).
     """
 
     reach_period_ms: int = 1024
@@ -56,6 +68,9 @@ class RuntimeSettings:
     stop_speed_mps: float = 0.001
     learn: bool = False
     checkpoint_step_cap: int = 0
+    no_progress_ms: int = 0
+    progress_m: float = 0.01
+    stop_on_contact: bool = False
 
     def check(self, substep_ms: int, world: World | None = None) -> None:
         """Every period and world-change time must be a positive multiple of the substep."""
@@ -69,8 +84,13 @@ class RuntimeSettings:
         for name in ("checkpoint_tolerance_m", "goal_tolerance_m", "stop_speed_mps"):
             check_number(f"runtime.{name}", getattr(self, name), gt=0)
         check_number("runtime.checkpoint_step_cap", self.checkpoint_step_cap, ge=0, integer=True)
-        if not isinstance(self.learn, bool):
-            raise HybridNavError(f"runtime.learn: must be true or false, got {self.learn!r}")
+        check_number("runtime.no_progress_ms", self.no_progress_ms, ge=0, integer=True)
+        check_number("runtime.progress_m", self.progress_m, gt=0)
+        for name in ("learn", "stop_on_contact"):
+            if not isinstance(getattr(self, name), bool):
+                raise HybridNavError(
+                    f"runtime.{name}: must be true or false, got {getattr(self, name)!r}"
+                )
         if world is None:
             return
         for i, change in enumerate(world.changes):
@@ -83,10 +103,16 @@ class RuntimeSettings:
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Plan:
-    """Checkpoints ``(K, 2)`` [m] the planner produced at ``t_ms``."""
+    """Checkpoints ``(K, 2)`` [m] the planner produced at ``t_ms``, and why it was asked.
+
+    ``reason`` is ``start``, ``world_change`` (a timed change altered the known world) or
+    ``no_progress`` (the robot stopped closing in on its checkpoint).  An empty plan means
+    the planner found the goal unreachable.
+    """
 
     t_ms: int
     checkpoints_m: Checkpoints
+    reason: str = "start"
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -94,7 +120,8 @@ class RunResult:
     """How a run ended, and what it recorded.
 
     Attributes:
-        outcome: ``reached`` (stopped at the goal) or ``timeout``.
+        outcome: ``reached`` (stopped at the goal), ``timeout``, ``unreachable`` (the planner
+            found no way; the robot was stopped) or ``collided`` (with ``stop_on_contact``).
         duration_ms: simulated time at the end.
         final_pose: the robot's pose at the end.
         checkpoints_reached: checkpoints passed, the goal included.
@@ -113,6 +140,11 @@ class RunResult:
     plans: tuple[Plan, ...]
     events: EventBlock | None = None
 
+    @property
+    def replans(self) -> int:
+        """Plans made after the first (at world changes and when progress stalled)."""
+        return max(len(self.plans) - 1, 0)
+
 
 @dataclass(slots=True)
 class _State:
@@ -130,6 +162,9 @@ class _State:
     contacts: int = 0
     in_contact: bool = False
     path_length_m: float = 0.0
+    outcome: str | None = None
+    best_distance_m: float = math.inf
+    progress_t_ms: int = 0
 
 
 class Runtime:
@@ -187,7 +222,7 @@ class Runtime:
         queue = EventQueue()
         for change in world.changes:
             queue.push(change.t_ms, EventKind.WORLD, change)
-        queue.push(0, EventKind.PLANNER)
+        queue.push(0, EventKind.PLANNER, PLAN_START)
         queue.push(0, EventKind.REACH)
         queue.push(0, EventKind.AVOID)
         now_ms = 0
@@ -199,8 +234,12 @@ class Runtime:
             if event.t_ms > now_ms:
                 self._advance(s, event.t_ms - now_ms)
                 now_ms = event.t_ms
-            self._handle(s, event.kind, event.payload, queue, now_ms)
+            if s.outcome is None:
+                self._handle(s, event.kind, event.payload, queue, now_ms)
             self._record(s, recorder, event.kind)
+            if s.outcome is not None:
+                outcome = s.outcome
+                break
             if s.goal_reached and max(abs(s.obs.wheels.left_mps), abs(s.obs.wheels.right_mps)) < (
                 self.settings.stop_speed_mps
             ):
@@ -229,6 +268,8 @@ class Runtime:
         s.path_length_m += math.hypot(s.obs.pose.x_m - before.x_m, s.obs.pose.y_m - before.y_m)
         if s.obs.contact and not s.in_contact:
             s.contacts += 1
+            if self.settings.stop_on_contact:
+                s.outcome = COLLIDED
         s.in_contact = s.obs.contact
 
     def _handle(
@@ -239,25 +280,37 @@ class Runtime:
             s.motor = self.fusion.fuse(s.c_p, s.c_o)
             queue.push(now_ms + self.settings.avoid_period_ms, EventKind.AVOID)
         elif kind == EventKind.REACH:
-            self._reach(s)
+            self._reach(s, queue, now_ms)
             s.motor = self.fusion.fuse(s.c_p, s.c_o)
             queue.push(now_ms + self.settings.reach_period_ms, EventKind.REACH)
         elif kind == EventKind.PLANNER:
-            planned = self.planner.plan(s.world.known(), s.obs.pose, s.world.goal_m)
-            checkpoints = np.asarray(planned, dtype=np.float64).reshape(-1, 2)
-            unchanged = bool(s.plans) and np.array_equal(s.plans[-1].checkpoints_m, checkpoints)
-            s.plans.append(Plan(now_ms, checkpoints))
-            if not unchanged:
-                # a new plan starts from the current pose: its first checkpoint is next
-                s.checkpoint_index = 0
-                s.checkpoint_ticks = 0
+            self._plan(s, str(payload), now_ms)
         else:
             assert isinstance(payload, WorldChange)
             self.sim.apply(payload)
+            known_before = s.world.known()
             s.world = s.world.apply(payload)
-            queue.push(now_ms, EventKind.PLANNER)
+            if _known_solids_differ(known_before, s.world.known()):
+                queue.push(now_ms, EventKind.PLANNER, PLAN_WORLD_CHANGE)
 
-    def _reach(self, s: _State) -> None:
+    def _plan(self, s: _State, reason: str, now_ms: int) -> None:
+        planned = self.planner.plan(s.world.known(), s.obs.pose, s.world.goal_m)
+        checkpoints = np.asarray(planned, dtype=np.float64).reshape(-1, 2)
+        unchanged = bool(s.plans) and np.array_equal(s.plans[-1].checkpoints_m, checkpoints)
+        s.plans.append(Plan(now_ms, checkpoints, reason))
+        if not len(checkpoints):
+            # no way to the goal: stop where we are and say so
+            s.c_p = s.c_o = s.motor = STOP
+            s.outcome = UNREACHABLE
+        elif not unchanged:
+            # a new plan starts from the current pose: its first checkpoint is next, and the
+            # target reacher takes it at its next tick
+            s.checkpoint_index = 0
+            s.checkpoint_ticks = 0
+            s.best_distance_m = math.inf
+            s.progress_t_ms = now_ms
+
+    def _reach(self, s: _State, queue: EventQueue, now_ms: int) -> None:
         """The target-reaching tick: learn from the last move, pick the checkpoint, emit c_p."""
         pose = s.obs.pose
         if self._learns and s.last_reach_pose is not None and not s.goal_reached:
@@ -287,6 +340,7 @@ class Runtime:
             if u_p.d_m >= tolerance:
                 s.c_p = self.reacher.command(u_p)
                 s.checkpoint_ticks += 1
+                self._watch_progress(s, u_p.d_m, queue, now_ms)
                 return
             s.checkpoints_reached += 1
             if is_goal:
@@ -295,6 +349,21 @@ class Runtime:
                 return
             s.checkpoint_index += 1
             s.checkpoint_ticks = 0
+            s.best_distance_m = math.inf
+            s.progress_t_ms = now_ms
+
+    def _watch_progress(self, s: _State, d_m: float, queue: EventQueue, now_ms: int) -> None:
+        """Ask for a new plan when the checkpoint has come no closer for ``no_progress_ms``."""
+        limit_ms = self.settings.no_progress_ms
+        if not limit_ms:
+            return
+        if d_m < s.best_distance_m - self.settings.progress_m:
+            s.best_distance_m = d_m
+            s.progress_t_ms = now_ms
+        elif now_ms - s.progress_t_ms >= limit_ms:
+            s.best_distance_m = d_m
+            s.progress_t_ms = now_ms
+            queue.push(now_ms, EventKind.PLANNER, PLAN_NO_PROGRESS)
 
     def _record(self, s: _State, recorder: Recorder, kind: int) -> None:
         o = s.obs
@@ -319,3 +388,10 @@ class Runtime:
             ),
             o.ir,
         )
+
+
+def _known_solids_differ(before: World, after: World) -> bool:
+    """Whether a change altered what the planner knows (a doorway, a known obstacle)."""
+    doors = [d.is_open for d in before.doorways] != [d.is_open for d in after.doorways]
+    obstacles = [o.present for o in before.obstacles] != [o.present for o in after.obstacles]
+    return doors or obstacles

@@ -50,6 +50,11 @@ _ir_reading = njit(cache=True)(ir_reading)
 _TOL_M = 1e-9
 
 
+_NO_MOVING = np.zeros((0, 7))
+_NO_SEGMENTS = np.zeros((0, 4))
+_NO_CIRCLES = np.zeros((0, 3))
+
+
 @njit(cache=True)
 def _nearest(x, y, t_s, segments, circles, moving):
     """Smallest surface distance from (x, y) and the unit normal pointing away from it."""
@@ -158,8 +163,20 @@ def advance_kernel(
     circles,
     moving,
 ):
-    """Advance ``state = [x, y, heading, v_l, v_r]`` in place; return whether it touched."""
+    """Advance ``state = [x, y, heading, v_l, v_r]`` in place; return whether it touched.
+
+    When the static solids are further away than the robot can travel in the whole call, the
+    substeps skip them and check only the moving discs: the same result, several times faster
+    in open space.
+    """
     contact = False
+    # wheel speeds move monotonically from where they are toward the target in both motor
+    # models, so the larger of the two bounds the centre's speed over the call
+    bound_mps = max(abs(state[3]), abs(state[4]), abs(target[0]), abs(target[1]))
+    reach_m = bound_mps * n_substeps * dt_s + 1e-6
+    static_gap, _, _ = _nearest(state[0], state[1], t0_s, segments, circles, _NO_MOVING)
+    if static_gap - radius_m > reach_m:
+        segments, circles = _NO_SEGMENTS, _NO_CIRCLES
     for k in range(n_substeps):
         t_s = t0_s + (k + 1) * dt_s
         left, mean_left = _motor_step(state[3], target[0], dt_s, motor_model, tau_s, accel_mps2)

@@ -304,6 +304,15 @@ def load_world(path: str | Path) -> World:
     except (OSError, UnicodeDecodeError) as err:
         reason = getattr(err, "strerror", None) or str(err)
         raise HybridNavError(f"{source}: cannot read the world file ({reason})") from None
+    return world_from_text(text, source)
+
+
+def world_from_text(text: str, source: str = "<memory>") -> World:
+    """Parse and validate a world file's text (e.g. the copy a trajectory file keeps).
+
+    Raises:
+        HybridNavError: malformed YAML or not a valid world, naming ``source``.
+    """
     try:
         data = yaml.load(
             text, Loader=StrictLoader

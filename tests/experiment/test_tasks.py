@@ -16,7 +16,7 @@ from hybridnav.world.geometry import clearance, inside_solid, solid_geometry
 
 def test_run_reaches_the_goal_through_the_doorways(compose_cfg) -> None:
     cfg = compose_cfg("run", "world=three_rooms", "seed=3")
-    path = run(cfg)
+    path = run(cfg).trajectory
     record = read_trajectory(path)
     attrs = record.attrs
     assert attrs["schema"] == "hybridnav.trajectory"
@@ -47,8 +47,8 @@ def test_run_reaches_the_goal_through_the_doorways(compose_cfg) -> None:
 
 
 def test_same_seed_gives_identical_trajectories(compose_cfg, tmp_path) -> None:
-    a = read_trajectory(run(compose_cfg("run", "seed=5", "debug=smoke")))
-    b = read_trajectory(run(compose_cfg("run", "seed=5", "debug=smoke")))
+    a = read_trajectory(run(compose_cfg("run", "seed=5", "debug=smoke")).trajectory)
+    b = read_trajectory(run(compose_cfg("run", "seed=5", "debug=smoke")).trajectory)
     for name in ("t_ms", "event", "pose", "wheels", "c", "ir"):
         np.testing.assert_array_equal(getattr(a.events, name), getattr(b.events, name))
 
@@ -56,7 +56,7 @@ def test_same_seed_gives_identical_trajectories(compose_cfg, tmp_path) -> None:
 def test_file_layout_is_documented_types(compose_cfg) -> None:
     import h5py
 
-    path = run(compose_cfg("run", "debug=smoke"))
+    path = run(compose_cfg("run", "debug=smoke")).trajectory
     with h5py.File(path, "r") as f:
         ev = f["events"]
         assert ev["t_ms"].dtype == np.int64

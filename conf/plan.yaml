@@ -1,0 +1,15 @@
+# hnav plan: the planner's checkpoints from the world's start to its goal, printed (and drawn).
+defaults:
+  - base
+  - _self_
+  - override hydra/job_logging: none
+  - override hydra/hydra_logging: none
+
+task_name: plan
+start: null               # [x, y] or [x, y, heading] to plan from; null: the world's start
+draw: null                # an image (.png, .pdf, .svg) of the checkpoints over the world
+
+hydra:
+  output_subdir: null     # plan writes nothing but the image asked for
+  run:
+    dir: .

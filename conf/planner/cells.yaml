@@ -1,0 +1,5 @@
+# The paper's planner: a cell decomposition of the known free space (hybridnav.plan.cells.CellsPlanner, §2.1).
+name: cells
+robot_radius_m: ${robot.radius_m}   # the solids grow by this [m]
+margin_m: 0.01                      # extra clearance the route keeps beyond the radius [m]
+merge_distance_m: 0.1               # closer checkpoints (a doorway's two ends) merge into one [m]; 0: never

@@ -1,0 +1,296 @@
+"""Beyond the paper: each §3.2 scenario over many seeds and randomised variants of its world.
+
+A *nominal* run is the scenario's world as shipped with a new seed (sensor and motor noise);
+a *randomised* run also perturbs the world from the same seed: the static obstacle's position
+and size, the moving obstacle's phase and speed, the time the doorway closes.  Every run is
+scored with :mod:`hybridnav.experiment.run_metrics`; the table says, per scenario and
+variant, how often the robot reached the goal, how often it touched something, and how long
+its path was against the shortest.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from omegaconf import OmegaConf
+
+from hybridnav.errors import HybridNavError, check_number
+from hybridnav.experiment.build import build_experiment, seed_generators
+from hybridnav.experiment.protocol import parallel_map
+from hybridnav.experiment.run_metrics import run_metrics, shortest_reference_m
+from hybridnav.world.geometry import clearance, solid_geometry
+from hybridnav.world.model import CircularPath, World
+
+VARIANTS = ("nominal", "randomised")
+
+
+@dataclass(frozen=True, slots=True)
+class Perturbation:
+    """How far a randomised variant moves things.
+
+    Attributes:
+        obstacle_shift_m: static obstacles move uniformly within +- this in x and y.
+        obstacle_radius_m: a disc obstacle's radius is drawn uniformly from this range.
+        moving_speed_factor: the moving obstacle's angular speed is scaled by a factor
+            drawn uniformly from this range; its phase is uniform on the circle.
+        change_shift_ms: timed changes move by a multiple of 1024 ms within +- this (the
+            doorway of Fig. 9 still closes while the robot is on its way to it).
+    """
+
+    obstacle_shift_m: float = 0.03
+    obstacle_radius_m: tuple[float, float] = (0.02, 0.04)
+    moving_speed_factor: tuple[float, float] = (0.7, 1.3)
+    change_shift_ms: int = 2048
+
+
+def perturb_world(
+    world: World, rng: np.random.Generator, radius_m: float, how: Perturbation | None = None
+) -> World:
+    """A randomised variant of ``world``; obstacles stay clear of the start, goal and walls.
+
+    An obstacle whose new place would block the start or the goal, or leave less than a
+    robot diameter beside a wall, is drawn again (up to 50 times, then left where it was).
+    """
+    how = how or Perturbation()
+    walls_only = solid_geometry(replace(world, obstacles=()))
+    obstacles = []
+    for obstacle in world.obstacles:
+        moved = obstacle
+        for _ in range(50):
+            shift = rng.uniform(-how.obstacle_shift_m, how.obstacle_shift_m, size=2)
+            centre = obstacle.center_m + shift
+            if obstacle.shape == "circle":
+                size = float(rng.uniform(*how.obstacle_radius_m))
+                candidate = replace(obstacle, center_m=centre, radius_m=size)
+                gap = float(clearance(centre.reshape(1, 2), walls_only)[0]) - size
+            else:
+                size = float(np.max(np.linalg.norm(obstacle.polygon_m - obstacle.center_m, axis=1)))
+                candidate = replace(obstacle, center_m=centre, polygon_m=obstacle.polygon_m + shift)
+                gap = float(clearance(candidate.polygon_m, walls_only).min())
+            ends = np.vstack([world.start.xy_m, world.goal_m])
+            ends_clear = np.all(np.linalg.norm(ends - centre, axis=1) > size + 3 * radius_m)
+            # the robot must still fit between the obstacle and every wall
+            if ends_clear and gap > 2.2 * radius_m:
+                moved = candidate
+                break
+        obstacles.append(moved)
+    moving = []
+    for m in world.moving_obstacles:
+        factor = float(rng.uniform(*how.moving_speed_factor))
+        path = CircularPath(
+            center_m=m.path.center_m,
+            radius_m=m.path.radius_m,
+            angular_speed_rad_s=m.path.angular_speed_rad_s * factor,
+            anticlockwise=m.path.anticlockwise,
+            phase_rad=float(rng.uniform(0.0, 2.0 * math.pi)),
+        )
+        moving.append(replace(m, path=path))
+    steps = how.change_shift_ms // 1024
+    changes = tuple(
+        replace(c, t_ms=max(1024, c.t_ms + 1024 * int(rng.integers(-steps, steps + 1))))
+        for c in world.changes
+    )
+    return replace(
+        world,
+        obstacles=tuple(obstacles),
+        moving_obstacles=tuple(moving),
+        changes=tuple(sorted(changes, key=lambda c: c.t_ms)),
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class RobustnessJob:
+    """One run of the sweep: a scenario's resolved config, a seed and a variant."""
+
+    scenario: str
+    config: dict[str, Any]
+    seed: int
+    variant: str
+
+
+def run_one(job: RobustnessJob) -> dict[str, Any]:
+    """Run one job (in a worker process) and return its metrics as a flat dict."""
+    cfg = OmegaConf.create(job.config)
+    exp = build_experiment(cfg)
+    run_rng, world_rng = seed_generators(job.seed, 2)
+    world = exp.world
+    if job.variant == "randomised":
+        world = perturb_world(world, world_rng, exp.robot.radius_m)
+    t0 = time.perf_counter()
+    try:
+        result = exp.runtime.run(world, run_rng, int(cfg.horizon_ms))
+    finally:
+        exp.runtime.sim.close()
+    wall_s = time.perf_counter() - t0
+    assert result.events is not None
+    metrics = run_metrics(
+        result,
+        world,
+        exp.robot.radius_m,
+        result.events.t_ms,
+        result.events.pose[:, :2],
+        shortest_path_m=shortest_reference_m(world, exp.robot.radius_m),
+    )
+    return {
+        "scenario": job.scenario,
+        "variant": job.variant,
+        "seed": job.seed,
+        **metrics.as_dict(),
+        "wall_s": wall_s,
+        "realtime_factor": result.duration_ms / 1000.0 / max(wall_s, 1e-9),
+    }
+
+
+def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per (scenario, variant): runs, success rate, contacts, path ratio, clearance, time."""
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for row in rows:
+        groups.setdefault((row["scenario"], row["variant"]), []).append(row)
+    table = []
+    for (scenario, variant), group in groups.items():
+        reached = [r for r in group if r["outcome"] == "reached"]
+        ratios = [r["path_ratio"] for r in reached if r["path_ratio"] is not None]
+        outcomes: dict[str, int] = {}
+        for r in group:
+            outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
+        table.append(
+            {
+                "scenario": scenario,
+                "variant": variant,
+                "runs": len(group),
+                "success_rate": len(reached) / len(group),
+                "mean_contacts": float(np.mean([r["contacts"] for r in group])),
+                "runs_with_contact": sum(r["contacts"] > 0 for r in group),
+                "mean_path_ratio": float(np.mean(ratios)) if ratios else None,
+                "max_path_ratio": float(np.max(ratios)) if ratios else None,
+                "median_min_clearance_mm": 1000
+                * float(np.median([r["min_clearance_m"] for r in group])),
+                "mean_time_to_goal_s": (
+                    float(np.mean([r["time_to_goal_s"] for r in reached])) if reached else None
+                ),
+                "mean_replans": float(np.mean([r["replans"] for r in group])),
+                "outcomes": outcomes,
+            }
+        )
+    return table
+
+
+def markdown_table(table: Sequence[dict[str, Any]]) -> str:
+    """The summary as a Markdown table."""
+
+    def fmt(value: float | None, spec: str) -> str:
+        return "—" if value is None else format(value, spec)
+
+    lines = [
+        "| scenario | variant | runs | success | mean contacts | runs with contact "
+        "| mean path ratio (max) | median min clearance | mean time to goal | replans |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in table:
+        others = ", ".join(f"{k} {v}" for k, v in r["outcomes"].items() if k != "reached")
+        lines.append(
+            f"| {r['scenario']} | {r['variant']} | {r['runs']} "
+            f"| {100 * r['success_rate']:.0f} %{' (' + others + ')' if others else ''} "
+            f"| {r['mean_contacts']:.2f} | {r['runs_with_contact']} "
+            f"| {fmt(r['mean_path_ratio'], '.2f')} ({fmt(r['max_path_ratio'], '.2f')}) "
+            f"| {r['median_min_clearance_mm']:.1f} mm "
+            f"| {fmt(r['mean_time_to_goal_s'], '.1f')} s | {r['mean_replans']:.1f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def sweep_jobs(
+    configs: dict[str, dict[str, Any]], seeds: int, variants: Sequence[str]
+) -> list[RobustnessJob]:
+    """Every (scenario, variant, seed) job; ``configs`` maps a scenario to its resolved config."""
+    for variant in variants:
+        if variant not in VARIANTS:
+            raise HybridNavError(
+                f"variants: unknown variant {variant!r}; use {', '.join(VARIANTS)}"
+            )
+    return [
+        RobustnessJob(name, config, seed, variant)
+        for name, config in configs.items()
+        for variant in variants
+        for seed in range(seeds)
+    ]
+
+
+def run_sweep(
+    configs: dict[str, dict[str, Any]],
+    seeds: int,
+    variants: Sequence[str],
+    workers: int,
+    out_dir: Path,
+) -> list[Path]:
+    """Run every job, write ``runs.jsonl``, ``robustness.json`` and ``robustness.md``."""
+    from hybridnav.io.files import atomic_write_text
+
+    check_number("seeds", seeds, gt=0, integer=True)
+    jobs = sweep_jobs(configs, seeds, variants)
+    t0 = time.perf_counter()
+    rows: list[dict[str, Any]] = []
+    for name in configs:
+        part = [j for j in jobs if j.scenario == name]
+        done = parallel_map(run_one, part, workers)
+        rows.extend(done)
+        reached = sum(r["outcome"] == "reached" for r in done)
+        print(f"{name}: {reached}/{len(done)} reached", flush=True)
+    wall_s = time.perf_counter() - t0
+    table = summarise(rows)
+    simulated_s = float(sum(r["duration_s"] for r in rows))
+    runs = atomic_write_text(
+        out_dir / "runs.jsonl", "".join(json.dumps(r, allow_nan=False) + "\n" for r in rows)
+    )
+    doc = {
+        "schema": "hybridnav.robustness",
+        "schema_version": 1,
+        "seeds": seeds,
+        "variants": list(variants),
+        "wall_s": wall_s,
+        "simulated_s": simulated_s,
+        "table": table,
+    }
+    summary = atomic_write_text(
+        out_dir / "robustness.json", json.dumps(doc, indent=2, allow_nan=False) + "\n"
+    )
+    report = atomic_write_text(out_dir / "robustness.md", markdown_table(table))
+    print(markdown_table(table))
+    print(
+        f"{len(rows)} runs, {simulated_s:.0f} s simulated in {wall_s:.1f} s wall "
+        f"({simulated_s / max(wall_s, 1e-9):.0f}x real time on {workers} worker(s))"
+    )
+    return [runs, summary, report]
+
+
+def scenario_configs(
+    scenarios: Sequence[str], overrides: Sequence[str]
+) -> dict[str, dict[str, Any]]:
+    """Compose ``run`` with each scenario (an ``experiment`` name) and the same overrides."""
+    from hydra import compose, initialize_config_dir
+
+    from hybridnav.experiment.overrides import check_overrides
+    from hybridnav.experiment.tasks import check_reacher_model
+    from hybridnav.resources import data_dir
+
+    if not scenarios:
+        raise HybridNavError("--scenarios: give at least one experiment name")
+    configs = {}
+    for name in scenarios:
+        check_overrides("run", [f"experiment={name}", *overrides])
+    with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
+        for name in scenarios:
+            args = [f"experiment={name}", *overrides]
+            composed = compose("run", overrides=[*args, "paths.output_dir=."])
+            check_reacher_model(composed)
+            container = OmegaConf.to_container(composed, resolve=True)
+            assert isinstance(container, dict)
+            configs[name] = {str(k): v for k, v in container.items()}
+    return configs
