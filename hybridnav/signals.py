@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -114,9 +114,8 @@ def egocentric(pose: Pose, xy_m: Any) -> SensoryInput:
     return SensoryInput(alpha, d)
 
 
-@dataclass(frozen=True, slots=True, eq=False)
-class Observation:
-    """What a module may read at an event.
+class Observation(NamedTuple):
+    """What a module may read at an event (a named tuple: built every 128 ms tick, cheaply).
 
     Attributes:
         t_ms: simulated time [ms].

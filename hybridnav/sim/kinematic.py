@@ -122,6 +122,10 @@ class KinematicBackend:
         self.contact = contact
         self.engine = engine
         self._world: World | None = None
+        self._start_checked: tuple[object, ...] | None = None
+        self._geometry_of: (
+            tuple[World, tuple[SolidGeometry, FloatArray, FloatArray, FloatArray]] | None
+        ) = None
 
     # -- SimBackend -------------------------------------------------------------------------
 
@@ -136,6 +140,19 @@ class KinematicBackend:
         self._state = np.array([start.x_m, start.y_m, start.heading_rad, 0.0, 0.0])
         self._t_ms = 0
         self._set_world(world)
+        checked = (world, start.x_m, start.y_m, robot.radius_m)
+        if self._start_checked is None or any(
+            a is not b and a != b for a, b in zip(checked, self._start_checked, strict=True)
+        ):
+            self._check_start(world, robot, start)
+            # many seeds start from the same pose in the same world: check it once
+            self._start_checked = checked
+        self._ir = np.zeros(robot.n_ir)
+        self._read_ir(self._noise.take()[1], 0.0)
+        self._obs = self._observation(contact=False)
+        return self._obs
+
+    def _check_start(self, world: World, robot: RobotSpec, start: Pose) -> None:
         clear = self._nearest(start.x_m, start.y_m, 0.0)[0]
         # a centre inside a thick wall (or outside the bounds) can be far from every edge
         b = world.bounds
@@ -149,10 +166,6 @@ class KinematicBackend:
                 f"{world.source}: start: the robot (radius {robot.radius_m} m) at "
                 f"({start.x_m}, {start.y_m}) overlaps a wall or obstacle (clearance {clear:.4f} m)"
             )
-        self._ir = np.zeros(robot.n_ir)
-        self._read_ir(self._noise.take()[1], 0.0)
-        self._obs = self._observation(contact=False)
-        return self._obs
 
     def advance(self, duration_ms: int, command: WheelSpeeds) -> Observation:
         """Hold ``command`` for ``duration_ms`` and observe at the end."""
@@ -213,6 +226,10 @@ class KinematicBackend:
 
     def _set_world(self, world: World) -> None:
         self._world = world
+        if self._geometry_of is not None and self._geometry_of[0] is world:
+            # every reset of a seed sweep passes the same world: flatten it once
+            self._geometry, self._segments, self._circles, self._moving = self._geometry_of[1]
+            return
         g: SolidGeometry = solid_geometry(world)
         self._geometry = g
         self._segments = np.ascontiguousarray(
@@ -220,6 +237,7 @@ class KinematicBackend:
         )
         self._circles = np.ascontiguousarray(np.hstack([g.circles, g.circle_reflectance[:, None]]))
         self._moving = moving_array(world)
+        self._geometry_of = (world, (g, self._segments, self._circles, self._moving))
 
     def _observation(self, contact: bool) -> Observation:
         ir = self._ir
