@@ -100,9 +100,14 @@ def test_robustness_writes_its_table(tmp_path: Path) -> None:
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
     runs = [json.loads(line) for line in (tmp_path / "rb" / "runs.jsonl").read_text().splitlines()]
-    assert len(runs) == 8  # 2 scenarios x 2 variants x 2 seeds
-    assert {r["variant"] for r in runs} == {"nominal", "randomised"}
+    # 2 seeds x (plain: nominal only, nothing to randomise; fig8: nominal and randomised)
+    assert len(runs) == 6
+    assert {(r["scenario"], r["variant"]) for r in runs} == {
+        ("plain_three_rooms", "nominal"),
+        ("fig8_moving_obstacle", "nominal"),
+        ("fig8_moving_obstacle", "randomised"),
+    }
     table = (tmp_path / "rb" / "robustness.md").read_text()
     assert "| plain_three_rooms | nominal | 2 |" in table
     doc = json.loads((tmp_path / "rb" / "robustness.json").read_text())
-    assert len(doc["table"]) == 4
+    assert len(doc["table"]) == 3

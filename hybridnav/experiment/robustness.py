@@ -206,21 +206,34 @@ def markdown_table(table: Sequence[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def has_variants(world: World) -> bool:
+    """Whether :func:`perturb_world` has anything to change in ``world``."""
+    return bool(world.obstacles or world.moving_obstacles or world.changes)
+
+
 def sweep_jobs(
     configs: dict[str, dict[str, Any]], seeds: int, variants: Sequence[str]
 ) -> list[RobustnessJob]:
-    """Every (scenario, variant, seed) job; ``configs`` maps a scenario to its resolved config."""
+    """Every (scenario, variant, seed) job; ``configs`` maps a scenario to its resolved config.
+
+    A world with nothing to randomise gets no ``randomised`` jobs: they would repeat the
+    nominal ones.
+    """
+    from hybridnav.world.files import load_world, resolve_world
+
     for variant in variants:
         if variant not in VARIANTS:
             raise HybridNavError(
                 f"variants: unknown variant {variant!r}; use {', '.join(VARIANTS)}"
             )
-    return [
-        RobustnessJob(name, config, seed, variant)
-        for name, config in configs.items()
-        for variant in variants
-        for seed in range(seeds)
-    ]
+    jobs: list[RobustnessJob] = []
+    for name, config in configs.items():
+        world = load_world(resolve_world(str(config["world"])))
+        for variant in variants:
+            if variant == "randomised" and not has_variants(world):
+                continue
+            jobs.extend(RobustnessJob(name, config, seed, variant) for seed in range(seeds))
+    return jobs
 
 
 def run_sweep(

@@ -77,4 +77,4 @@ def test_summary_counts_and_means() -> None:
 
 def test_unknown_variant_is_an_error() -> None:
     with pytest.raises(HybridNavError, match="variants: unknown variant 'wild'"):
-        sweep_jobs({"s": {}}, 2, ["wild"])
+        sweep_jobs({"s": {"world": "three_rooms"}}, 2, ["wild"])
