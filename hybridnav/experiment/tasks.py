@@ -153,8 +153,10 @@ def plan(cfg: DictConfig) -> PlanOutput:
             raise HybridNavError(f"start: expected [x, y] or [x, y, heading], got {raw!r}")
         start = Pose(float(raw[0]), float(raw[1]), float(raw[2]) if len(raw) == 3 else 0.0)
     known = world.known()
-    t0 = time.perf_counter()
     checkpoints = planner.plan(known, start, world.goal_m)
+    # the first call also pays for imports and caches: time a replan, as the runtime sees it
+    t0 = time.perf_counter()
+    planner.plan(world.known(), start, world.goal_m)
     elapsed_ms = (time.perf_counter() - t0) * 1000.0
     return PlanOutput(world, start, np.asarray(checkpoints).reshape(-1, 2), elapsed_ms)
 
@@ -167,6 +169,7 @@ class PlanOutput:
     start: Pose
     checkpoints_m: FloatArray
     elapsed_ms: float
+    """How long a replan takes (the second call, caches warm)."""
 
     @property
     def reachable(self) -> bool:
@@ -188,7 +191,7 @@ def plan_job(cfg: DictConfig) -> None:
         else:
             print(
                 f"{len(out.checkpoints_m)} checkpoint(s) from planner {name} in "
-                f"{out.world.name} ({out.elapsed_ms:.2f} ms):"
+                f"{out.world.name} (a replan takes {out.elapsed_ms:.2f} ms):"
             )
             for i, (x, y) in enumerate(out.checkpoints_m):
                 label = "goal" if i == len(out.checkpoints_m) - 1 else f"{i + 1}"
