@@ -4,9 +4,49 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from hybridnav.errors import HybridNavError
+
+
+def new_file_mode() -> int:
+    """The mode ``open()`` would give a new file (``mkstemp`` makes its files 0600)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+@contextmanager
+def atomic_output(path: str | Path, what: str = "file") -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; on success move it over ``path``.
+
+    A failure (or an interrupt) removes the temporary file and leaves ``path`` as it was, so
+    a reader sees the old file or the whole new one.  An ``OSError`` becomes one line naming
+    ``path`` and ``what`` was being written.
+    """
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        # the real suffix last: writers such as Pillow pick the format from it
+        fd, tmp_name = tempfile.mkstemp(
+            dir=path.parent, prefix=f".{path.stem}.tmp.", suffix=path.suffix
+        )
+        os.close(fd)
+    except OSError as err:
+        raise HybridNavError(f"{path}: cannot write the {what} ({err})") from err
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        os.chmod(tmp, new_file_mode())
+        os.replace(tmp, path)
+    except OSError as err:
+        tmp.unlink(missing_ok=True)
+        raise HybridNavError(f"{path}: cannot write the {what} ({err})") from err
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
@@ -14,21 +54,8 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
 
     A crash leaves either the old file or the new one, never half of either.
     """
-    path = Path(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as err:
-        raise HybridNavError(f"{path}: cannot write ({err})") from err
-    tmp = Path(tmp_name)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    with atomic_output(path) as tmp, open(tmp, "w", encoding="utf-8") as handle:
+        handle.write(text)
+        handle.flush()
+        os.fsync(handle.fileno())
+    return Path(path)

@@ -15,11 +15,8 @@ which the caller owns (and closes, if it was ever registered with pyplot).
 
 from __future__ import annotations
 
-import contextlib
 import math
-import os
 import string
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +28,7 @@ from matplotlib.font_manager import FontProperties
 from matplotlib.ticker import MaxNLocator
 
 from hybridnav.errors import HybridNavError
+from hybridnav.io.files import atomic_output
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -460,36 +458,10 @@ def figure_6(maps: Mapping[str, np.ndarray]) -> Figure:
 # saving
 
 
-def _new_file_mode() -> int:
-    """The mode ``open()`` would give a new file (``mkstemp`` makes its files 0600)."""
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return 0o666 & ~mask
-
-
 def _write_atomically(fig: Figure, path: Path, **savefig_kwargs: Any) -> None:
     """Render ``fig`` into a temporary file beside ``path``, then rename it over ``path``."""
-    fmt = path.suffix.lstrip(".")
-    try:
-        fd, tmp_name = tempfile.mkstemp(
-            dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix
-        )
-    except OSError as err:
-        raise HybridNavError(f"{path}: cannot write the figure ({err})") from err
-    tmp = Path(tmp_name)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            fig.savefig(handle, format=fmt, **savefig_kwargs)
-        os.chmod(tmp, _new_file_mode())
-        os.replace(tmp, path)
-    except OSError as err:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise HybridNavError(f"{path}: cannot write the figure ({err})") from err
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise
+    with atomic_output(path, "figure") as tmp, open(tmp, "wb") as handle:
+        fig.savefig(handle, format=path.suffix.lstrip("."), **savefig_kwargs)
 
 
 def save_figure(fig: Figure, out_dir: Path, stem: str) -> list[Path]:

@@ -19,8 +19,6 @@ from __future__ import annotations
 import contextlib
 import itertools
 import math
-import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -36,8 +34,9 @@ from matplotlib.patches import Circle, Polygon
 from PIL import Image
 
 from hybridnav.errors import HybridNavError
+from hybridnav.io.files import atomic_output
 from hybridnav.plots.ekm import _TEXT as TEXT_STYLE
-from hybridnav.plots.ekm import FONT_FAMILY, PNG_DPI, TICK_FONT_SIZE, _new_file_mode
+from hybridnav.plots.ekm import FONT_FAMILY, PNG_DPI, TICK_FONT_SIZE
 from hybridnav.plots.ekm import _write_atomically as write_figure_atomically
 from hybridnav.plots.world import CLOSED_DOOR_COLOR, WALL_COLOR, _door_line, draw_world
 from hybridnav.plots.world import ROBOT_COLOR as START_COLOR
@@ -1131,16 +1130,7 @@ def animate_run(
 def _write_movie_atomically(
     path: Path, writer: _GifWriter | _Mp4Writer, frames: _Frames, times_ms: FloatArray, dpi: float
 ) -> None:
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp_name = tempfile.mkstemp(
-            dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix
-        )
-        os.close(fd)
-    except OSError as err:
-        raise HybridNavError(f"{path}: cannot write the animation ({err})") from err
-    tmp = Path(tmp_name)
-    try:
+    with atomic_output(path, "animation") as tmp:
         frames.freeze_layout(float(times_ms[-1]), dpi)
         writer.setup(frames, str(tmp), dpi)
         try:
@@ -1151,13 +1141,3 @@ def _write_movie_atomically(
             writer.abandon()
             raise
         writer.finish()
-        os.chmod(tmp, _new_file_mode())
-        os.replace(tmp, path)
-    except OSError as err:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise HybridNavError(f"{path}: cannot write the animation ({err})") from err
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise

@@ -436,7 +436,9 @@ def test_atomic_write_text_failure_keeps_the_old_file(
         raise OSError("no rename today")
 
     monkeypatch.setattr(os, "replace", boom)
-    with pytest.raises(OSError, match="no rename today"):
+    with pytest.raises(
+        HybridNavError, match=r"metrics.json: cannot write the file \(no rename today\)"
+    ):
         atomic_write_text(path, "new\n")
     monkeypatch.undo()
     assert path.read_text() == "old\n"
