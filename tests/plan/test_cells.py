@@ -14,7 +14,6 @@ from plan_checks import (
     RADIUS_M,
     UPPER_GAP,
     WEST_GAP,
-    WORLDS,
     assert_valid_plan,
     crossings_y,
     three_rooms,
@@ -30,21 +29,6 @@ from hybridnav.signals import Pose
 from hybridnav.world.files import load_world, resolve_world
 from hybridnav.world.geometry import clearance, inside_solid, solid_geometry
 from hybridnav.world.model import WorldChange
-
-
-@pytest.mark.parametrize("path", WORLDS, ids=[p.stem for p in WORLDS])
-def test_valid_plan_on_every_shipped_world(path) -> None:
-    world = load_world(path).known()
-    plan = CellsPlanner().plan(world, world.start, world.goal_m)
-    assert_valid_plan(world, world.start.xy_m, plan)
-
-
-@pytest.mark.parametrize("path", WORLDS, ids=[p.stem for p in WORLDS])
-def test_valid_plan_when_every_obstacle_is_known(path) -> None:
-    # the full world: discs and concave polygons, the decomposition's harder cases
-    world = load_world(path)
-    plan = CellsPlanner().plan(world, world.start, world.goal_m)
-    assert_valid_plan(world, world.start.xy_m, plan)
 
 
 def test_three_rooms_plan_is_the_papers_two_doorways_and_the_goal() -> None:

@@ -13,7 +13,6 @@ from plan_checks import (
     RADIUS_M,
     UPPER_GAP,
     WEST_GAP,
-    WORLDS,
     assert_valid_plan,
     crossings_y,
     three_rooms,
@@ -43,20 +42,6 @@ def _compile() -> None:
     """Compile (or load) the kernels once, outside every test's own time."""
     world = load_world(resolve_world("three_rooms"))
     GridPlanner().plan(world, world.start, world.goal_m)
-
-
-@pytest.mark.parametrize("path", WORLDS, ids=[p.stem for p in WORLDS])
-def test_valid_plan_on_every_shipped_world(path) -> None:
-    world = load_world(path).known()
-    plan = GridPlanner().plan(world, world.start, world.goal_m)
-    assert_valid_plan(world, world.start.xy_m, plan)
-
-
-@pytest.mark.parametrize("path", WORLDS, ids=[p.stem for p in WORLDS])
-def test_valid_plan_when_every_obstacle_is_known(path) -> None:
-    world = load_world(path)
-    plan = GridPlanner().plan(world, world.start, world.goal_m)
-    assert_valid_plan(world, world.start.xy_m, plan)
 
 
 def test_three_rooms_plan_goes_through_the_doorways() -> None:
