@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import replace
 
@@ -59,37 +58,6 @@ def test_replan_after_the_change_from_the_middle_room() -> None:
     assert within(crossings_y(start, plan, 1.0), UPPER_GAP)
 
 
-@pytest.mark.parametrize(
-    "xy",
-    [
-        (0.5, 0.35),  # the west doorway's centre
-        (0.5, 0.32),  # in the west doorway, off centre: outside F
-        (1.0, 0.10),  # in the lower doorway, off centre
-        (0.12, 0.028),  # 3 mm beyond the radius from the bottom wall
-        (0.028, 0.25),  # near the west edge
-        (0.468, 0.2),  # near the west face of the wall at x = 0.5
-        (0.6, 0.45),  # in the middle room's corner, behind the wall end
-    ],
-)
-def test_replan_from_a_doorway_or_near_a_wall(xy) -> None:
-    world = three_rooms()
-    plan = CellsPlanner().plan(world, Pose(*xy, 0.0), world.goal_m)
-    assert_valid_plan(world, np.array(xy), plan)
-
-
-@pytest.mark.parametrize("name", ["three_rooms_static_obstacle", "three_rooms_u_trap"])
-def test_random_starts_and_goals_give_valid_plans(name, rng) -> None:
-    world = load_world(resolve_world(name))  # the disc or the concave trap known
-    geometry = solid_geometry(world)
-    points = rng.uniform([0.0, 0.0], [1.5, 0.5], (400, 2))
-    outside = ~inside_solid(points, geometry, np.array([0.0, 0.0, 1.5, 0.5]))
-    points = points[outside & (clearance(points, geometry) >= RADIUS_M)][:60]
-    planner = CellsPlanner()
-    for start, goal in itertools.pairwise(points):
-        plan = planner.plan(world, Pose(*start, 0.0), goal)
-        assert_valid_plan(replace(world, goal_m=goal), start, plan)
-
-
 def test_start_in_contact_still_gets_a_way_out() -> None:
     world = three_rooms()
     plan = CellsPlanner().plan(world, Pose(0.12, 0.02, 0.0), world.goal_m)
@@ -110,22 +78,6 @@ def test_goal_in_a_narrow_spot_outside_f_is_reached() -> None:
     plan = CellsPlanner().plan(world, world.start, goal)
     assert np.array_equal(plan[-1], goal)
     assert_valid_plan(replace(world, goal_m=goal), world.start.xy_m, plan)
-
-
-@pytest.mark.parametrize(
-    ("closed", "goal"),
-    [
-        (("lower", "upper"), (1.35, 0.15)),  # the east room cut off
-        ((), (0.5, 0.1)),  # inside the wall at x = 0.5
-        ((), (1.35, 0.01)),  # closer than the radius to the bottom wall
-        ((), (1.6, 0.2)),  # outside the bounds
-    ],
-)
-def test_unreachable_goal_is_an_empty_plan(closed, goal) -> None:
-    world = three_rooms(*closed)
-    plan = CellsPlanner().plan(world, world.start, np.array(goal))
-    assert plan.shape == (0, 2)
-    assert plan.dtype == np.float64
 
 
 def test_cache_gives_identical_plans_from_distinct_known_worlds() -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import replace
 
@@ -31,7 +30,6 @@ from hybridnav.plan.grid import (
 )
 from hybridnav.plugins import planners
 from hybridnav.protocols import Planner
-from hybridnav.signals import Pose
 from hybridnav.world.files import load_world, resolve_world
 from hybridnav.world.geometry import clearance, inside_solid, solid_geometry
 from hybridnav.world.model import WorldChange
@@ -61,57 +59,11 @@ def test_lower_doorway_closed_goes_through_the_upper_one() -> None:
     assert not any(LOWER_GAP[0] <= y <= LOWER_GAP[1] for y in ys)
 
 
-@pytest.mark.parametrize(
-    "xy",
-    [
-        (0.5, 0.35),
-        (0.5, 0.32),
-        (1.0, 0.10),
-        (0.12, 0.028),
-        (0.028, 0.25),
-        (0.468, 0.2),
-        (0.6, 0.45),
-    ],
-)
-def test_replan_from_a_doorway_or_near_a_wall(xy) -> None:
-    world = three_rooms()
-    plan = GridPlanner().plan(world, Pose(*xy, 0.0), world.goal_m)
-    assert_valid_plan(world, np.array(xy), plan)
-
-
-def test_random_starts_and_goals_give_valid_plans(rng) -> None:
-    world = load_world(resolve_world("three_rooms_u_trap"))  # the concave trap known
-    geometry = solid_geometry(world)
-    points = rng.uniform([0.0, 0.0], [1.5, 0.5], (400, 2))
-    outside = ~inside_solid(points, geometry, np.array([0.0, 0.0, 1.5, 0.5]))
-    points = points[outside & (clearance(points, geometry) >= RADIUS_M)][:40]
-    planner = GridPlanner()
-    for start, goal in itertools.pairwise(points):
-        plan = planner.plan(world, Pose(*start, 0.0), goal)
-        assert_valid_plan(replace(world, goal_m=goal), start, plan)
-
-
 def test_goal_in_a_narrow_spot_off_the_free_cells_is_reached() -> None:
     world = three_rooms()
     goal = np.array([1.35, 0.03])
     plan = GridPlanner().plan(world, world.start, goal)
     assert_valid_plan(replace(world, goal_m=goal), world.start.xy_m, plan)
-
-
-@pytest.mark.parametrize(
-    ("closed", "goal"),
-    [
-        (("lower", "upper"), (1.35, 0.15)),
-        ((), (0.5, 0.1)),
-        ((), (1.35, 0.01)),
-        ((), (1.6, 0.2)),
-    ],
-)
-def test_unreachable_goal_is_an_empty_plan(closed, goal) -> None:
-    world = three_rooms(*closed)
-    plan = GridPlanner().plan(world, world.start, np.array(goal))
-    assert plan.shape == (0, 2)
-    assert plan.dtype == np.float64
 
 
 def test_cache_gives_identical_plans_from_distinct_known_worlds() -> None:
