@@ -135,12 +135,11 @@ class BraitenbergAvoider:
                     f"got shape {z.shape}"
                 )
             self.control_matrix = z
-        self._z = np.ascontiguousarray(self.control_matrix)
         self._scale = 1.0 / (self.max_reading * (1.0 - self.threshold))
         self._offset = self.threshold / (1.0 - self.threshold)
 
     def command(self, u_o: FloatArray) -> WheelSpeeds:
         """c_o for the ``(n_ir,)`` raw IR readings."""
         return avoidance_command(
-            self._z, u_o.tolist(), self._scale, self._offset, self.forward_bias_mps
+            self.control_matrix, u_o.tolist(), self._scale, self._offset, self.forward_bias_mps
         )

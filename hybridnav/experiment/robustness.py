@@ -24,7 +24,7 @@ from omegaconf import OmegaConf
 from hybridnav.errors import HybridNavError, check_number
 from hybridnav.experiment.build import build_experiment, seed_generators
 from hybridnav.experiment.protocol import parallel_map
-from hybridnav.experiment.run_metrics import run_metrics, shortest_reference_m
+from hybridnav.experiment.run_metrics import run_metrics
 from hybridnav.world.geometry import clearance, solid_geometry
 from hybridnav.world.model import CircularPath, World
 
@@ -131,12 +131,7 @@ def run_one(job: RobustnessJob) -> dict[str, Any]:
     wall_s = time.perf_counter() - t0
     assert result.events is not None
     metrics = run_metrics(
-        result,
-        world,
-        exp.robot.radius_m,
-        result.events.t_ms,
-        result.events.pose[:, :2],
-        shortest_path_m=shortest_reference_m(world, exp.robot.radius_m),
+        result, world, exp.robot.radius_m, result.events.t_ms, result.events.pose[:, :2]
     )
     return {
         "scenario": job.scenario,

@@ -141,9 +141,7 @@ class KinematicBackend:
         self._t_ms = 0
         self._set_world(world)
         checked = (world, start.x_m, start.y_m, robot.radius_m)
-        if self._start_checked is None or any(
-            a is not b and a != b for a, b in zip(checked, self._start_checked, strict=True)
-        ):
+        if checked != self._start_checked:
             self._check_start(world, robot, start)
             # many seeds start from the same pose in the same world: check it once
             self._start_checked = checked
