@@ -110,7 +110,7 @@ def constructor_parameters(factory: Callable[..., Any]) -> list[str]:
     ]
 
 
-sims = Registry("sim", "hybridnav.sims", ("hybridnav.sim.kinematic",))
+sims = Registry("sim", "hybridnav.sims", ("hybridnav.sim.kinematic", "hybridnav.sim.bullet"))
 planners = Registry(
     "planner",
     "hybridnav.planners",

@@ -39,8 +39,11 @@ def test_every_slot_has_options() -> None:
 @pytest.mark.parametrize(("slot", "option"), OPTIONS, ids=[f"{s}={o}" for s, o in OPTIONS])
 def test_every_option_builds(compose_cfg, slot: str, option: str) -> None:
     cfg = compose_cfg("run", f"{slot}={option}", "debug=smoke")
+    if node(cfg, slot)["name"] == "pybullet":
+        pytest.importorskip("pybullet")
     plugin = build_slot(cfg, slot)
     assert isinstance(plugin, PROTOCOLS[slot])
+    getattr(plugin, "close", lambda: None)()
 
 
 @pytest.mark.parametrize(("slot", "option"), OPTIONS, ids=[f"{s}={o}" for s, o in OPTIONS])

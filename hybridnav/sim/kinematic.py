@@ -31,7 +31,8 @@ from hybridnav.sim.params import (
     P_MOTOR_MODEL,
     P_MOTOR_NOISE,
 )
-from hybridnav.world.geometry import SolidGeometry, inside_solid, ray_cast, solid_geometry
+from hybridnav.sim.start import check_start
+from hybridnav.world.geometry import SolidGeometry, ray_cast, solid_geometry
 from hybridnav.world.model import World, WorldChange
 
 _TOL_M = 1e-9
@@ -142,28 +143,13 @@ class KinematicBackend:
         self._set_world(world)
         checked = (world, start.x_m, start.y_m, robot.radius_m)
         if checked != self._start_checked:
-            self._check_start(world, robot, start)
+            check_start(world, robot, start, self._geometry)
             # many seeds start from the same pose in the same world: check it once
             self._start_checked = checked
         self._ir = np.zeros(robot.n_ir)
         self._read_ir(self._noise.take()[1], 0.0)
         self._obs = self._observation(contact=False)
         return self._obs
-
-    def _check_start(self, world: World, robot: RobotSpec, start: Pose) -> None:
-        clear = self._nearest(start.x_m, start.y_m, 0.0)[0]
-        # a centre inside a thick wall (or outside the bounds) can be far from every edge
-        b = world.bounds
-        inside = inside_solid(
-            np.array([start.x_m, start.y_m]),
-            self._geometry,
-            np.array([b.x_min_m, b.y_min_m, b.x_max_m, b.y_max_m]),
-        )[0]
-        if inside or clear < robot.radius_m - _TOL_M:
-            raise HybridNavError(
-                f"{world.source}: start: the robot (radius {robot.radius_m} m) at "
-                f"({start.x_m}, {start.y_m}) overlaps a wall or obstacle (clearance {clear:.4f} m)"
-            )
 
     def advance(self, duration_ms: int, command: WheelSpeeds) -> Observation:
         """Hold ``command`` for ``duration_ms`` and observe at the end."""

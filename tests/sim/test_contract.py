@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import pytest
 
+from hybridnav.experiment.build import node
 from hybridnav.plugins import sims
 from hybridnav.protocols import SimBackend
+from hybridnav.resources import data_dir
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import Observation, Pose, WheelSpeeds
 from hybridnav.sim.contract import check_backend, contract_world
@@ -16,29 +19,47 @@ from hybridnav.sim.kinematic import KinematicBackend
 from hybridnav.world.files import load_world, resolve_world
 from hybridnav.world.model import World, WorldChange
 
-CASES: list[tuple[str, dict[str, Any]]] = [
-    ("kinematic-numba", {"name": "kinematic", "engine": "numba"}),
-    ("kinematic-numpy", {"name": "kinematic", "engine": "numpy"}),
-    ("kinematic-stop", {"name": "kinematic", "contact": "stop"}),
-]
-"""``(id, sim config)`` for every ``conf/sim/*.yaml`` option."""
+SIM_OPTIONS = sorted(p.stem for p in (data_dir("conf") / "sim").glob("*.yaml"))
+VARIANTS: dict[str, list[dict[str, Any]]] = {
+    "kinematic": [{}, {"engine": "numpy"}, {"contact": "stop"}],
+}
+"""Extra settings each ``conf/sim`` option is also checked with (every option: as shipped)."""
+CASES = [(option, variant) for option in SIM_OPTIONS for variant in VARIANTS.get(option, [{}])]
+IDS = [o + "".join(f"-{v}" for v in variant.values()) for o, variant in CASES]
 
 
-@pytest.mark.parametrize(("name", "params"), CASES, ids=[c[0] for c in CASES])
-def test_backend_honours_contract(name: str, params: dict[str, Any]) -> None:
-    del name
-    check_backend(lambda: sims.create(params))
+@pytest.fixture
+def sim_factory(compose_cfg) -> Callable[[str, dict[str, Any]], Callable[[], SimBackend]]:
+    """A factory of fresh backends for ``conf/sim/<option>.yaml`` with ``variant`` on top."""
+
+    def make(option: str, variant: dict[str, Any]) -> Callable[[], SimBackend]:
+        params = {**node(compose_cfg("run", f"sim={option}"), "sim"), **variant}
+        if params["name"] == "pybullet":
+            pytest.importorskip("pybullet")
+        return lambda: sims.create(params)
+
+    return make
 
 
-@pytest.mark.parametrize(("name", "params"), CASES, ids=[c[0] for c in CASES])
-def test_backend_honours_contract_in_three_rooms(name: str, params: dict[str, Any]) -> None:
-    del name
-    check_backend(lambda: sims.create(params), load_world(resolve_world("three_rooms")))
+@pytest.mark.parametrize(("option", "variant"), CASES, ids=IDS)
+def test_backend_honours_contract(sim_factory, option: str, variant: dict[str, Any]) -> None:
+    check_backend(sim_factory(option, variant))
 
 
-def test_factory_backend_is_a_sim_backend() -> None:
-    for _, params in CASES:
-        assert isinstance(sims.create(params), SimBackend)
+@pytest.mark.parametrize(("option", "variant"), CASES, ids=IDS)
+def test_backend_honours_contract_in_three_rooms(
+    sim_factory, option: str, variant: dict[str, Any]
+) -> None:
+    check_backend(sim_factory(option, variant), load_world(resolve_world("three_rooms")))
+
+
+@pytest.mark.parametrize(("option", "variant"), CASES, ids=IDS)
+def test_factory_backend_is_a_sim_backend(
+    sim_factory, option: str, variant: dict[str, Any]
+) -> None:
+    sim = sim_factory(option, variant)()
+    assert isinstance(sim, SimBackend)
+    sim.close()
 
 
 def test_contract_world_start_is_clear() -> None:
