@@ -21,6 +21,12 @@ from omegaconf import DictConfig, OmegaConf
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.errors import HybridNavError
 from hybridnav.experiment.assessment import Evaluation, ReachingMetrics, evaluate, evaluation_of
+from hybridnav.experiment.backend_trials import (
+    BackendArena,
+    BackendTrialJob,
+    evaluate_on_backend,
+    run_backend_trials,
+)
 from hybridnav.experiment.build import (
     build_robot,
     build_settings,
@@ -30,7 +36,7 @@ from hybridnav.experiment.build import (
     node,
 )
 from hybridnav.experiment.protocol import Arena, ProtocolSettings
-from hybridnav.experiment.trials import TrialJob, run_trials
+from hybridnav.experiment.trials import TrialJob, TrialOutcome, run_trials
 
 METRICS_SCHEMA = "hybridnav.metrics"
 METRICS_VERSION = 1
@@ -53,22 +59,33 @@ def build_ekm_settings(cfg: DictConfig) -> EkmSettings:
 
 
 def build_arena(cfg: DictConfig) -> Arena:
-    """Robot and training world packed for the compiled trial loops (kinematic model)."""
-    sim = node(cfg, "sim")
-    if sim.get("name") != "kinematic":
-        raise HybridNavError(
-            f"sim.name: the compiled §3.1 protocol runs the kinematic model, got {sim.get('name')!r}"
-        )
+    """Robot and training world packed for the compiled trial loops (the kinematic model).
+
+    On another backend the arena still serves: the stop rule's rest point and the oracles
+    predict with the kinematic model, at that backend's substep.
+    """
     backend = build_slot(cfg, "sim")  # validated, with its defaults filled in
-    settings = build_settings(cfg)
-    return Arena.of(
-        build_robot(cfg),
-        build_world(cfg),
-        backend.substep_ms,
-        backend.contact,
-        settings.reach_period_ms,
-        settings.avoid_period_ms,
-    )
+    try:
+        settings = build_settings(cfg)
+        return Arena.of(
+            build_robot(cfg),
+            build_world(cfg),
+            backend.substep_ms,
+            getattr(backend, "contact", "slide"),
+            settings.reach_period_ms,
+            settings.avoid_period_ms,
+        )
+    finally:
+        backend.close()
+
+
+def backend_arena(cfg: DictConfig) -> BackendArena | None:
+    """Where the protocol runs through backend calls; None on the kinematic backend, whose
+    model the compiled loops run (bit for bit, and a hundred times faster)."""
+    sim = node(cfg, "sim")
+    if sim.get("name") == "kinematic":
+        return None
+    return BackendArena(sim, build_robot(cfg), build_world(cfg), build_arena(cfg))
 
 
 def _fingerprint(cfg: DictConfig) -> str:
@@ -87,8 +104,7 @@ def _fingerprint(cfg: DictConfig) -> str:
 def train(cfg: DictConfig) -> Path:
     """The §3.1 training trials (``hnav train``); returns the path of ``ekm.h5``."""
     from hybridnav.experiment.tasks import output_dir
-    from hybridnav.io.ekm_file import Curve, read_model, write_model
-    from hybridnav.io.provenance import provenance
+    from hybridnav.io.ekm_file import read_model
 
     seed = check_seed(cfg.seed)
     protocol = build_protocol(cfg)
@@ -99,6 +115,9 @@ def train(cfg: DictConfig) -> Path:
         init_model = read_model(str(cfg.init_model)).trial_model(cfg.reacher.get("trial"))
         settings = init_model.settings
     out = output_dir(cfg)
+    where = backend_arena(cfg)
+    if where is not None:
+        return _train_on_backend(cfg, where, protocol, settings, init_model, seed, out)
     resume_dir = Path(str(cfg.resume)) if cfg.get("resume") else None
     if resume_dir is not None and not (resume_dir / "checkpoints").is_dir():
         raise HybridNavError(f"resume: {resume_dir} has no checkpoints/ folder to resume from")
@@ -133,7 +152,59 @@ def train(cfg: DictConfig) -> Path:
         flush=True,
     )
     outcomes = run_trials(jobs, protocol.n_workers())
-    train_wall_s = time.perf_counter() - start
+    path = _write_training(
+        cfg, out, outcomes, protocol, settings, seed, time.perf_counter() - start
+    )
+    # the model is written: the checkpoints (and any a kill left half-written) have served
+    shutil.rmtree(checkpoints, ignore_errors=True)
+    return path
+
+
+def _train_on_backend(
+    cfg: DictConfig,
+    where: BackendArena,
+    protocol: ProtocolSettings,
+    settings: EkmSettings,
+    init_model: EkmModel | None,
+    seed: int,
+    out: Path,
+) -> Path:
+    """``hnav train`` on a backend the compiled loops cannot stand in for (sim=pybullet)."""
+    if cfg.get("resume"):
+        raise HybridNavError(
+            f"resume: trials on sim={where.name} cannot be resumed (a physics state is not "
+            "checkpointed); train again, or fine-tune a saved model with init_model=PATH"
+        )
+    jobs = [
+        BackendTrialJob(settings, where, protocol, seed, r, init_model)
+        for r in range(protocol.n_trials)
+    ]
+    start = time.perf_counter()
+    what = "fine-tuning" if init_model is not None else "training"
+    print(
+        f"{what} {protocol.n_trials} {settings.mapping} trial(s) for {protocol.train_steps} steps "
+        f"on sim={where.name}, {protocol.n_workers()} process(es)",
+        flush=True,
+    )
+    outcomes = run_backend_trials(jobs, protocol.n_workers())
+    return _write_training(
+        cfg, out, outcomes, protocol, settings, seed, time.perf_counter() - start
+    )
+
+
+def _write_training(
+    cfg: DictConfig,
+    out: Path,
+    outcomes: list[TrialOutcome],
+    protocol: ProtocolSettings,
+    settings: EkmSettings,
+    seed: int,
+    train_wall_s: float,
+) -> Path:
+    """``ekm.h5`` and ``metrics.json`` of finished trials; returns the model's path."""
+    from hybridnav.io.ekm_file import Curve, write_model
+    from hybridnav.io.provenance import provenance
+
     models = [o.model for o in outcomes]
     curve = Curve.of(outcomes[0].curve_steps, protocol.epsilons_m, [o.curve for o in outcomes])
     prov = provenance(OmegaConf.to_yaml(cfg, resolve=True), seed)
@@ -151,10 +222,11 @@ def train(cfg: DictConfig) -> Path:
         "trial_train_s": [o.train_s for o in outcomes],
         "trial_test_s": [o.test_s for o in outcomes],
     }
-    write_metrics(out / "metrics.json", evaluation, protocol, settings, prov, str(path), timing)
-    # the model is written: the checkpoints (and any a kill left half-written) have served
-    shutil.rmtree(checkpoints, ignore_errors=True)
-    print(summary(evaluation, protocol, settings.mapping))
+    sim = str(node(cfg, "sim")["name"])
+    write_metrics(
+        out / "metrics.json", evaluation, protocol, settings, prov, str(path), timing, sim
+    )
+    print(summary(evaluation, protocol, settings.mapping, sim))
     print(f"wrote {out / 'metrics.json'}")
     return path
 
@@ -167,13 +239,19 @@ def evaluate_model(cfg: DictConfig) -> Path:
 
     seed = check_seed(cfg.seed)
     protocol = build_protocol(cfg)
-    arena = build_arena(cfg)
     model_file = read_model(str(cfg.model))
-    evaluation = evaluate(model_file.models, arena, protocol, seed)
+    where = backend_arena(cfg)
+    if where is None:
+        evaluation = evaluate(model_file.models, build_arena(cfg), protocol, seed)
+    else:
+        evaluation = evaluate_on_backend(list(model_file.models), where, protocol, seed)
     prov = provenance(OmegaConf.to_yaml(cfg, resolve=True), seed)
     path = output_dir(cfg) / "metrics.json"
-    write_metrics(path, evaluation, protocol, model_file.settings, prov, str(model_file.path), {})
-    print(summary(evaluation, protocol, model_file.settings.mapping))
+    sim = str(node(cfg, "sim")["name"])
+    write_metrics(
+        path, evaluation, protocol, model_file.settings, prov, str(model_file.path), {}, sim
+    )
+    print(summary(evaluation, protocol, model_file.settings.mapping, sim))
     return path
 
 
@@ -198,8 +276,12 @@ def metrics_document(
     provenance: dict[str, Any],
     model_path: str,
     timing: dict[str, Any],
+    sim: str = "kinematic",
 ) -> dict[str, Any]:
-    """The content of ``metrics.json`` (its layout is documented in the README)."""
+    """The content of ``metrics.json`` (its layout is documented in the README).
+
+    ``sim``: the backend the tests ran on.
+    """
     eps = protocol.epsilons_m
     pooled = _metrics_dict(evaluation.pooled, eps)
     ratio = {
@@ -225,6 +307,7 @@ def metrics_document(
         "schema_version": METRICS_VERSION,
         **provenance,
         "model": model_path,
+        "sim": sim,
         "mapping": settings.mapping,
         "n_trials": len(evaluation.per_trial),
         "n_targets": protocol.test_targets,
@@ -256,20 +339,24 @@ def write_metrics(
     provenance: dict[str, Any],
     model_path: str,
     timing: dict[str, Any],
+    sim: str = "kinematic",
 ) -> Path:
     """Write ``metrics.json`` atomically."""
     from hybridnav.io.files import atomic_write_text
 
-    doc = metrics_document(evaluation, protocol, settings, provenance, model_path, timing)
+    doc = metrics_document(evaluation, protocol, settings, provenance, model_path, timing, sim)
     atomic_write_text(path, json.dumps(doc, indent=2, allow_nan=False) + "\n")
     return path
 
 
-def summary(evaluation: Evaluation, protocol: ProtocolSettings, mapping: str) -> str:
+def summary(
+    evaluation: Evaluation, protocol: ProtocolSettings, mapping: str, sim: str = "kinematic"
+) -> str:
     """A few lines for the terminal: E, P, T against the oracle."""
     eps = protocol.epsilons_m
     lines = [
-        f"{mapping} mapping, {len(evaluation.per_trial)} trial(s) x {protocol.test_targets} targets:"
+        f"{mapping} mapping, {len(evaluation.per_trial)} trial(s) x {protocol.test_targets} "
+        f"targets on sim={sim}:"
     ]
     m, o = evaluation.pooled, evaluation.oracle
     lines.append(

@@ -46,15 +46,17 @@ _CONTACT_TOL_M = 1e-4
 
 def import_pybullet() -> ModuleType:
     """The pybullet module, or a one-line HybridNavError with the install hint."""
-    if "pybullet" in sys.modules:
-        return sys.modules["pybullet"]
+    loaded: ModuleType | None = sys.modules.get("pybullet")
+    if loaded is not None:
+        return loaded
     try:
         with _silent_stderr():
             # its import prints the build time, a line in every verb's output
             import pybullet
     except ImportError as err:
         raise HybridNavError(INSTALL_HINT) from err
-    return pybullet
+    module: ModuleType = pybullet
+    return module
 
 
 def _flush_c_stdio() -> None:

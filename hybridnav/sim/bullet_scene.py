@@ -205,7 +205,7 @@ def _convex_pieces(polygon_m: FloatArray) -> list[FloatArray]:
     )
     if np.all(cross >= -_RECT_TOL) or np.all(cross <= _RECT_TOL):
         return [polygon_m]
-    import shapely
+    import shapely  # type: ignore[import-untyped, unused-ignore]
 
     triangles = shapely.constrained_delaunay_triangles(shapely.Polygon(polygon_m))
     return [np.asarray(t.exterior.coords)[:3] for t in shapely.get_parts(triangles)]
