@@ -11,7 +11,7 @@ demo:  ## plain install, then drive the Khepera through the three rooms (writes 
 	python3 -m venv .venv && .venv/bin/pip install . && .venv/bin/hnav run world=three_rooms
 
 test:  ## editable install with the dev extra, then the whole test suite but the slow marks
-	python3 -m venv .venv && .venv/bin/pip install -e ".[dev]" && .venv/bin/pytest -m "not slow"
+	python3 -m venv .venv && .venv/bin/pip install -e ".[dev,bullet]" && .venv/bin/pytest -m "not slow"
 
 test-full:  ## every test, paper-scale ones included
 	$(BIN)/pytest

@@ -154,10 +154,20 @@ class BulletBackend:
             "wall_friction": wall_friction,
         }.items():
             check_number(f"sim.{key}", value, ge=0.0)
-        if sensor_height_m >= wall_height_m:
+        for key, height in (
+            ("wall_height_m", wall_height_m),
+            ("obstacle_height_m", obstacle_height_m),
+        ):
+            if sensor_height_m >= height:
+                raise HybridNavError(
+                    f"sim.sensor_height_m: {sensor_height_m} must be below sim.{key}={height}, "
+                    "or the IR rays pass over them"
+                )
+        if gui and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+            # pybullet's GUI calls exit() when it finds no X server: say why, first
             raise HybridNavError(
-                f"sim.sensor_height_m: {sensor_height_m} must be below "
-                f"sim.wall_height_m={wall_height_m}, or the IR rays pass over the walls"
+                "sim.gui: true needs a display, and DISPLAY is not set; "
+                "run headless with sim.gui=false"
             )
         self._pb = import_pybullet()
         self.substep_ms = substep_ms
@@ -225,7 +235,7 @@ class BulletBackend:
         self._sync_solids()
         self._moving: list[tuple[int, Any]] = []
         for m in world.moving_obstacles:
-            body = scene.cylinder_body(
+            body = scene.rover_body(
                 pb,
                 client,
                 m.path.position_m(0.0),
@@ -398,12 +408,22 @@ class BulletBackend:
                 self._remove(key)
 
     def _place_moving(self, t_ms: int) -> None:
-        half = 0.5 * self.obstacle_height_m
+        """Put each moving obstacle on its path, moving at the chord speed to where its path
+        has it at ``t_ms``, the end of the coming step."""
+        half, dt_s = 0.5 * self.obstacle_height_m, self.substep_ms / 1000.0
         for body, path in self._moving:
+            x0, y0 = path.position_m(float(t_ms - self.substep_ms))
             x, y = path.position_m(float(t_ms))
             self._pb.resetBasePositionAndOrientation(
-                body, [float(x), float(y), half], (0.0, 0.0, 0.0, 1.0), physicsClientId=self._client
-            )
+                body, [float(x0), float(y0), half], (0.0, 0.0, 0.0, 1.0),
+                physicsClientId=self._client,
+            )  # fmt: skip
+            # a body with mass and velocity: the contact solver pushes the robot ahead of
+            # it, where a teleported static body would first overlap it
+            self._pb.resetBaseVelocity(
+                body, [float(x - x0) / dt_s, float(y - y0) / dt_s, 0.0], [0.0, 0.0, 0.0],
+                physicsClientId=self._client,
+            )  # fmt: skip
 
     def _touching(self) -> bool:
         points = self._pb.getContactPoints(

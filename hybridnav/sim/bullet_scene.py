@@ -19,14 +19,24 @@ from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import FloatArray, Pose
 from hybridnav.world.model import World
 
-GROUP_GROUND = 1
+GROUP_RAY = 1
 GROUP_SCENE = 2
 GROUP_BODY = 4
 GROUP_WHEEL = 8
-"""Collision filter groups: the scene meets only the body (and the IR rays); the ground
-meets the wheels and the casters; the body meets the scene."""
+GROUP_GROUND = 16
+"""Collision filter groups: the scene meets only the body and the IR rays; the ground meets
+the wheels, the caster and the body; the body meets the scene and the ground.  A ray's own
+group is bullet's default, 1, which nothing else uses: pybullet lets a pair collide when
+either side's mask takes the other's group, so a shared bit would join the scene to the
+ground."""
+SCENE_MASK = GROUP_BODY | GROUP_RAY
 _BOUND_THICKNESS_M = 0.05
+ROVER_MASS_KG = 1.0
+"""A moving obstacle outweighs the robot (70 g) many times: a push barely slows it."""
 _RECT_TOL = 1e-9
+HULL_MARGIN_M = 0.001
+"""pybullet 3.2.7's collision margin around a convex hull (rays and contacts meet the
+hull this far out; a test pins the faces)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -197,54 +207,100 @@ def _rectangle(polygon_m: FloatArray) -> tuple[FloatArray, float, float, float] 
 
 
 def _convex_pieces(polygon_m: FloatArray) -> list[FloatArray]:
-    """The polygon itself if convex, else the triangles of a constrained triangulation."""
-    edges = np.roll(polygon_m, -1, axis=0) - polygon_m
-    cross = (
-        edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1]
-        - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
-    )
-    if np.all(cross >= -_RECT_TOL) or np.all(cross <= _RECT_TOL):
-        return [polygon_m]
+    """The polygon itself if convex, else convex pieces: the triangles of a constrained
+    triangulation, merged greedily while two neighbours stay convex together."""
     import shapely  # type: ignore[import-untyped, unused-ignore]
 
-    triangles = shapely.constrained_delaunay_triangles(shapely.Polygon(polygon_m))
-    return [np.asarray(t.exterior.coords)[:3] for t in shapely.get_parts(triangles)]
+    outline = shapely.Polygon(polygon_m)
+    if outline.convex_hull.area - outline.area <= _RECT_TOL * max(outline.area, 1.0):
+        return [polygon_m]
+    pieces = list(shapely.get_parts(shapely.constrained_delaunay_triangles(outline)))
+    merged = True
+    while merged:
+        merged = False
+        for i in range(len(pieces)):
+            for j in range(i + 1, len(pieces)):
+                if pieces[i].intersection(pieces[j]).length <= 0.0:
+                    continue  # not sharing an edge
+                union = shapely.union(pieces[i], pieces[j])
+                if union.geom_type == "Polygon" and union.convex_hull.area - union.area <= 1e-12:
+                    pieces[i] = union.convex_hull
+                    del pieces[j]
+                    merged = True
+                    break
+            if merged:
+                break
+    return [np.asarray(p.exterior.coords)[:-1] for p in pieces]
+
+
+def _inset(piece_m: FloatArray, margin_m: float) -> FloatArray:
+    """A convex piece moved in by ``margin_m`` on every side (mitred corners)."""
+    import shapely  # type: ignore[import-untyped, unused-ignore]
+
+    inner = shapely.Polygon(piece_m).buffer(-margin_m, join_style="mitre")
+    if inner.is_empty or inner.geom_type != "Polygon":
+        return piece_m  # thinner than twice the margin: keep it whole
+    return np.asarray(inner.exterior.coords)[:-1]
 
 
 def polygon_bodies(
     pb: Any, client: int, polygon_m: FloatArray, height_m: float, friction: float
 ) -> list[int]:
-    """Static bodies filling an extruded polygon: one box for a rectangle, else convex prisms."""
-    polygon = np.asarray(polygon_m, dtype=np.float64)
-    rect = _rectangle(polygon)
-    if rect is not None:
-        centre, length, width, angle = rect
-        shape = pb.createCollisionShape(
-            pb.GEOM_BOX,
-            halfExtents=[0.5 * length, 0.5 * width, 0.5 * height_m],
-            physicsClientId=client,
-        )
-        placed = [(shape, [float(centre[0]), float(centre[1]), 0.5 * height_m], angle)]
-    else:
-        placed = []
-        for piece in _convex_pieces(polygon):
-            centre = piece.mean(axis=0)
-            local = piece - centre
-            vertices = [[float(x), float(y), z] for z in (0.0, height_m) for x, y in local]
-            shape = pb.createCollisionShape(pb.GEOM_MESH, vertices=vertices, physicsClientId=client)
-            placed.append((shape, [float(centre[0]), float(centre[1]), 0.0], 0.0))
+    """Static bodies filling an extruded polygon: a box for each rectangular convex piece
+    (exact), a convex prism for any other."""
+    placed = []
+    for piece in _convex_pieces(np.asarray(polygon_m, dtype=np.float64)):
+        rect = _rectangle(piece)
+        if rect is not None:
+            centre, length, width, angle = rect
+            shape = pb.createCollisionShape(
+                pb.GEOM_BOX,
+                halfExtents=[0.5 * length, 0.5 * width, 0.5 * height_m],
+                physicsClientId=client,
+            )
+            placed.append((shape, [float(centre[0]), float(centre[1]), 0.5 * height_m], angle))
+            continue
+        # pybullet pads a hull by its collision margin: build it that much smaller
+        inner = _inset(piece, HULL_MARGIN_M)
+        centre = inner.mean(axis=0)
+        vertices = [[float(x), float(y), z] for z in (0.0, height_m) for x, y in inner - centre]
+        shape = pb.createCollisionShape(pb.GEOM_MESH, vertices=vertices, physicsClientId=client)
+        placed.append((shape, [float(centre[0]), float(centre[1]), 0.0], 0.0))
     return [_static_body(pb, client, shape, xyz, yaw, friction) for shape, xyz, yaw in placed]
 
 
 def cylinder_body(
     pb: Any, client: int, center_m: FloatArray, radius_m: float, height_m: float, friction: float
 ) -> int:
-    """A static (or kinematically moved) upright cylinder."""
+    """A static upright cylinder."""
     shape = pb.createCollisionShape(
         pb.GEOM_CYLINDER, radius=radius_m, height=height_m, physicsClientId=client
     )
     xyz = [float(center_m[0]), float(center_m[1]), 0.5 * height_m]
     return _static_body(pb, client, shape, xyz, 0.0, friction)
+
+
+def rover_body(
+    pb: Any, client: int, center_m: FloatArray, radius_m: float, height_m: float, friction: float
+) -> int:
+    """A moving obstacle: a heavy upright cylinder that the backend places on its path and
+    sets moving along it before every step (it touches neither the ground nor the scene)."""
+    shape = pb.createCollisionShape(
+        pb.GEOM_CYLINDER, radius=radius_m, height=height_m, physicsClientId=client
+    )
+    xyz = [float(center_m[0]), float(center_m[1]), 0.5 * height_m]
+    body = pb.createMultiBody(ROVER_MASS_KG, shape, basePosition=xyz, physicsClientId=client)
+    pb.setCollisionFilterGroupMask(body, -1, GROUP_SCENE, SCENE_MASK, physicsClientId=client)
+    pb.changeDynamics(
+        body,
+        -1,
+        lateralFriction=friction,
+        linearDamping=0.0,
+        angularDamping=0.0,
+        activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
+        physicsClientId=client,
+    )
+    return int(body)
 
 
 def _static_body(
@@ -257,9 +313,7 @@ def _static_body(
         baseOrientation=yaw_quaternion(pb, yaw),
         physicsClientId=client,
     )
-    pb.setCollisionFilterGroupMask(
-        body, -1, GROUP_SCENE, GROUP_BODY | GROUP_GROUND, physicsClientId=client
-    )
+    pb.setCollisionFilterGroupMask(body, -1, GROUP_SCENE, SCENE_MASK, physicsClientId=client)
     pb.changeDynamics(body, -1, lateralFriction=friction, physicsClientId=client)
     return int(body)
 

@@ -1,0 +1,222 @@
+"""The pybullet backend's cost and its parity with the kinematic one, as JSON lines.
+
+One object per line (``name``, ``value``, ``unit`` and details); every speed is the median
+of ``--repeats`` timed repeats after one untimed warm-up, on one core, process start-up and
+scene building excluded:
+
+* ``control_loop.<sim>.<reacher>``: the paper's control loop (a target-reaching command
+  every 1024 ms, IR read and obstacle avoidance every 128 ms) as ``hnav run
+  experiment=plain_three_rooms`` runs it (noise on), in simulated seconds per wall second,
+  for ``sim=pybullet``, ``sim=pybullet_fast`` and the kinematic backend for reference; the
+  classic reacher always, the EKM with ``--model``;
+* ``raw_advance.<sim>``: a bare loop of ``sim.advance(128, command)``, the command changing
+  every 8 calls, in open_field;
+* ``ekm_training.<sim>.*``: EKM training through the runtime (``train_in_runtime``) for
+  ``--train-steps`` steps, and that time extrapolated (linearly: stated as such) to the
+  §3.1 trial of 100,000 steps, next to the compiled kinematic loop's 100,000-step trial;
+* with ``--parity``: one line per parity row (``hybridnav.experiment.parity``), the open-loop
+  sequences and a recorded navigation run, on both pybullet presets; the Markdown table goes
+  to stderr.
+
+    python benchmarks/bench_bullet.py [--repeats 5] [--model /tmp/nav/model/ekm.h5]
+        [--parity] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+from hybridnav.control.ekm import EkmSettings
+from hybridnav.experiment import parity
+from hybridnav.experiment.protocol import Arena, ProtocolSettings, TrialStreams
+from hybridnav.experiment.robustness import RobustnessJob, run_one, scenario_configs
+from hybridnav.experiment.trials import start_trial, train_in_runtime, train_until, training_targets
+from hybridnav.robot.spec import RobotSpec
+from hybridnav.signals import WheelSpeeds
+from hybridnav.world.files import load_world, resolve_world
+
+SIMS = ("pybullet", "pybullet_fast", "kinematic")
+SCENARIO = "plain_three_rooms"
+TRIAL_STEPS = 100_000
+
+
+def emit(name: str, value: float, unit: str, **extra: object) -> None:
+    print(json.dumps({"name": name, "value": round(value, 3), "unit": unit, **extra}), flush=True)
+
+
+def control_loop(sim: str, model: str | None, repeats: int) -> None:
+    """``hnav run experiment=plain_three_rooms sim=<sim>``, timed around ``Runtime.run``."""
+    reacher = "ekm" if model else "classic"
+    overrides = [f"sim={sim}", f"model={model}" if model else "reacher=classic"]
+    config = scenario_configs([SCENARIO], overrides)[SCENARIO]
+    run_one(RobustnessJob(SCENARIO, config, 0, "nominal"))  # compile / load caches
+    rows = [run_one(RobustnessJob(SCENARIO, config, s, "nominal")) for s in range(repeats)]
+    outcomes: dict[str, int] = {}
+    for r in rows:
+        outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
+    emit(
+        f"control_loop.{sim}.{reacher}",
+        statistics.median(r["realtime_factor"] for r in rows),
+        "x real time",
+        median_simulated_s=statistics.median(r["duration_s"] for r in rows),
+        median_wall_s=round(statistics.median(r["wall_s"] for r in rows), 4),
+        outcomes=outcomes,
+        repeats=repeats,
+    )
+
+
+def raw_advance(sim: str, calls: int, repeats: int) -> None:
+    """``sim.advance(128, command)`` in a bare loop; a new random command every 8 calls."""
+    robot = RobotSpec()
+    world = load_world(resolve_world("open_field"))
+    rng = np.random.default_rng(0)
+    c = robot.max_wheel_speed_mps
+    blocks = [WheelSpeeds(*rng.uniform(-c, c, 2)) for _ in range(-(-calls // 8))]
+    commands = [blocks[k // 8] for k in range(calls)]
+    backend = parity.sim_backend(sim)
+    try:
+        rates = []
+        for k in range(repeats + 1):
+            backend.reset(world, robot, world.start, np.random.default_rng(k))
+            start = time.perf_counter()
+            for command in commands:
+                backend.advance(128, command)
+            if k:  # the first is the warm-up
+                rates.append(calls * 0.128 / (time.perf_counter() - start))
+    finally:
+        backend.close()
+    rate = statistics.median(rates)
+    emit(
+        f"raw_advance.{sim}",
+        rate,
+        "x real time",
+        calls=calls,
+        per_call_us=round(1e6 * 0.128 / rate, 1),
+        substep_ms=backend.substep_ms,
+        repeats=repeats,
+    )
+
+
+def runtime_training(sim: str, steps: int) -> None:
+    """``train_in_runtime`` on ``sim`` for ``steps`` steps, and the 100,000-step estimate."""
+    world = load_world(resolve_world("open_field"))
+    robot = RobotSpec()
+    arena = Arena.of(robot, world, 8, "slide", 1024, 128)
+    protocol = ProtocolSettings(n_trials=1, train_steps=steps)
+    streams = TrialStreams.of(0, 0)
+    backend = parity.sim_backend(sim)
+    try:
+        model = start_trial(EkmSettings(), arena, streams).model
+        train_in_runtime(model, robot, world, protocol, streams, 2, sim=backend)  # warm-up
+        model = start_trial(EkmSettings(), arena, streams).model
+        start = time.perf_counter()
+        train_in_runtime(model, robot, world, protocol, streams, steps, sim=backend)
+        wall_s = time.perf_counter() - start
+    finally:
+        backend.close()
+    emit(
+        f"ekm_training.{sim}.runtime_{steps}_steps",
+        wall_s,
+        "s",
+        per_step_ms=round(1000 * wall_s / steps, 3),
+        realtime_factor=round(steps * 1.024 / wall_s, 1),
+    )
+    emit(
+        f"ekm_training.{sim}.runtime_{TRIAL_STEPS}_steps_extrapolated",
+        wall_s * TRIAL_STEPS / steps,
+        "s",
+        extrapolated_from_steps=steps,
+        note="linear extrapolation, not measured",
+    )
+
+
+def compiled_training(steps: int) -> None:
+    """The compiled kinematic trial loop (what ``hnav train`` runs), caches warm."""
+    world = load_world(resolve_world("open_field"))
+    arena = Arena.of(RobotSpec(), world, 8, "slide", 1024, 128)
+    protocol = ProtocolSettings(n_trials=1, train_steps=steps)
+    streams = TrialStreams.of(0, 0)
+    targets = training_targets(streams, protocol)
+    train_until(start_trial(EkmSettings(), arena, streams), 10, targets, arena, protocol)
+    trial = start_trial(EkmSettings(), arena, streams)
+    start = time.perf_counter()
+    train_until(trial, steps, targets, arena, protocol)
+    wall_s = time.perf_counter() - start
+    extra: dict[str, Any] = {"realtime_factor": round(steps * 1.024 / wall_s, 1)}
+    if steps != TRIAL_STEPS:
+        extra |= {"extrapolated_from_steps": steps, "note": "linear extrapolation, not measured"}
+    emit(
+        f"ekm_training.kinematic.compiled_{TRIAL_STEPS}_steps",
+        wall_s * TRIAL_STEPS / steps,
+        "s",
+        **extra,
+    )
+
+
+def parity_rows(model: str | None) -> None:
+    """Every open-loop sequence and a recorded run, kinematic against both pybullet presets."""
+    robot = RobotSpec(noise=False)
+    field = load_world(resolve_world("open_field"))
+    recorded = parity.recorded_run(model)
+    run_name = f"run_{recorded.name}_{'ekm' if model else 'classic'}"
+    rows = []
+    for preset in ("pybullet", "pybullet_fast"):
+        backends = {
+            "kinematic": parity.sim_backend("kinematic"),
+            preset: parity.sim_backend(preset),
+        }
+        try:
+            for name, commands in parity.command_sequences(robot).items():
+                rows.append(
+                    parity.compare(commands, backends, field, field.start, name=name, robot=robot)
+                )
+            rows.append(
+                parity.compare(
+                    recorded.commands,
+                    backends,
+                    recorded.world,
+                    recorded.start,
+                    name=run_name,
+                    robot=recorded.robot,
+                )
+            )
+        finally:
+            for backend in backends.values():
+                backend.close()
+    for row in parity.rows_as_dicts(rows):
+        emit(f"parity.{row['backend']}.{row['sequence']}", row["max_position_mm"], "mm", **row)
+    print(parity.parity_table(rows), file=sys.stderr)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5, help="timed repeats (median)")
+    parser.add_argument("--model", help="a trained ekm.h5: also time the EKM reacher")
+    parser.add_argument("--parity", action="store_true", help="also print the parity rows")
+    parser.add_argument("--quick", action="store_true", help="one repeat, short loops")
+    parser.add_argument("--train-steps", type=int, help="runtime training steps (2000)")
+    args = parser.parse_args()
+    repeats = 1 if args.quick else args.repeats
+    train_steps = args.train_steps or (200 if args.quick else 2000)
+    for sim in SIMS:
+        control_loop(sim, None, repeats)
+        if args.model:
+            control_loop(sim, args.model, repeats)
+    for sim in SIMS:
+        raw_advance(sim, 80 if args.quick else 800, repeats)
+    for sim in SIMS:
+        runtime_training(sim, train_steps)
+    compiled_training(10_000 if args.quick else TRIAL_STEPS)
+    if args.parity:
+        parity_rows(args.model)
+
+
+if __name__ == "__main__":
+    main()
