@@ -11,9 +11,10 @@ scene building excluded:
   classic reacher always, the EKM with ``--model``;
 * ``raw_advance.<sim>``: a bare loop of ``sim.advance(128, command)``, the command changing
   every 8 calls, in open_field;
-* ``ekm_training.<sim>.*``: EKM training through the runtime (``train_in_runtime``) for
-  ``--train-steps`` steps, and that time extrapolated (linearly: stated as such) to the
-  §3.1 trial of 100,000 steps, next to the compiled kinematic loop's 100,000-step trial;
+* ``ekm_training.<sim>.*``: EKM training on a pybullet preset as ``hnav train sim=<sim>``
+  runs it (:class:`~hybridnav.experiment.backend_trials.BackendTrainer`) for
+  ``--train-steps`` steps and one §3.1 test, extrapolated (linearly: stated as such) to the
+  §3.1 trial of 100,000 steps and 11 tests, next to the compiled kinematic loop's trial;
 * with ``--parity``: one line per parity row (``hybridnav.experiment.parity``), the open-loop
   sequences and a recorded navigation run, on both pybullet presets; the Markdown table goes
   to stderr.
@@ -35,9 +36,11 @@ import numpy as np
 
 from hybridnav.control.ekm import EkmSettings
 from hybridnav.experiment import parity
+from hybridnav.experiment.backend_trials import BackendArena, BackendTrainer, run_test_on_backend
+from hybridnav.experiment.build import node
 from hybridnav.experiment.protocol import Arena, ProtocolSettings, TrialStreams
 from hybridnav.experiment.robustness import RobustnessJob, run_one, scenario_configs
-from hybridnav.experiment.trials import start_trial, train_in_runtime, train_until, training_targets
+from hybridnav.experiment.trials import start_trial, train_until, training_targets
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import WheelSpeeds
 from hybridnav.world.files import load_world, resolve_world
@@ -104,36 +107,44 @@ def raw_advance(sim: str, calls: int, repeats: int) -> None:
     )
 
 
-def runtime_training(sim: str, steps: int) -> None:
-    """``train_in_runtime`` on ``sim`` for ``steps`` steps, and the 100,000-step estimate."""
+def backend_training(sim: str, steps: int) -> None:
+    """What ``hnav train sim=<sim>`` runs per trial: the :class:`BackendTrainer` for ``steps``
+    steps, one §3.1 test, and both extrapolated to a 100,000-step trial with its 11 tests."""
     world = load_world(resolve_world("open_field"))
     robot = RobotSpec()
-    arena = Arena.of(robot, world, 8, "slide", 1024, 128)
+    params = node(parity.compose_config(f"sim={sim}"), "sim")
+    backend = parity.sim_backend(sim)
+    arena = Arena.of(robot, world, backend.substep_ms, "slide", 1024, 128)
     protocol = ProtocolSettings(n_trials=1, train_steps=steps)
     streams = TrialStreams.of(0, 0)
-    backend = parity.sim_backend(sim)
+    model = start_trial(EkmSettings(), arena, streams).model
+    trainer = BackendTrainer(model, backend, robot, world, protocol, streams, 128, 8)
     try:
-        model = start_trial(EkmSettings(), arena, streams).model
-        train_in_runtime(model, robot, world, protocol, streams, 2, sim=backend)  # warm-up
-        model = start_trial(EkmSettings(), arena, streams).model
+        trainer.train_until(2)  # warm-up
         start = time.perf_counter()
-        train_in_runtime(model, robot, world, protocol, streams, steps, sim=backend)
-        wall_s = time.perf_counter() - start
+        trainer.train_until(2 + steps)
+        train_s = time.perf_counter() - start
     finally:
-        backend.close()
+        trainer.close()
+    start = time.perf_counter()
+    run_test_on_backend(model, BackendArena(params, robot, world, arena), protocol, streams)
+    test_s = time.perf_counter() - start
     emit(
-        f"ekm_training.{sim}.runtime_{steps}_steps",
-        wall_s,
+        f"ekm_training.{sim}.{steps}_steps",
+        train_s,
         "s",
-        per_step_ms=round(1000 * wall_s / steps, 3),
-        realtime_factor=round(steps * 1.024 / wall_s, 1),
+        per_step_ms=round(1000 * train_s / steps, 3),
+        realtime_factor=round(steps * 1.024 / train_s, 1),
+        test_s=round(test_s, 2),
     )
+    tests = len(ProtocolSettings().test_steps())
     emit(
-        f"ekm_training.{sim}.runtime_{TRIAL_STEPS}_steps_extrapolated",
-        wall_s * TRIAL_STEPS / steps,
+        f"ekm_training.{sim}.trial_{TRIAL_STEPS}_steps_extrapolated",
+        train_s * TRIAL_STEPS / steps + tests * test_s,
         "s",
         extrapolated_from_steps=steps,
-        note="linear extrapolation, not measured",
+        tests=tests,
+        note="linear extrapolation of the training, plus the measured test times; not run",
     )
 
 
@@ -201,7 +212,7 @@ def main() -> None:
     parser.add_argument("--model", help="a trained ekm.h5: also time the EKM reacher")
     parser.add_argument("--parity", action="store_true", help="also print the parity rows")
     parser.add_argument("--quick", action="store_true", help="one repeat, short loops")
-    parser.add_argument("--train-steps", type=int, help="runtime training steps (2000)")
+    parser.add_argument("--train-steps", type=int, help="training steps timed on pybullet (2000)")
     args = parser.parse_args()
     repeats = 1 if args.quick else args.repeats
     train_steps = args.train_steps or (200 if args.quick else 2000)
@@ -212,7 +223,8 @@ def main() -> None:
     for sim in SIMS:
         raw_advance(sim, 80 if args.quick else 800, repeats)
     for sim in SIMS:
-        runtime_training(sim, train_steps)
+        if sim != "kinematic":
+            backend_training(sim, train_steps)
     compiled_training(10_000 if args.quick else TRIAL_STEPS)
     if args.parity:
         parity_rows(args.model)
