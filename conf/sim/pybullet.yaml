@@ -17,7 +17,6 @@ body_height_m: 0.03
 ground_clearance_m: 0.002     # gap under the body disc
 body_mass_kg: 0.07
 wheel_mass_kg: 0.005
-wheel_width_m: 0.002
 caster_radius_m: 0.003        # one frictionless support sphere under the front
 com_offset_m: 0.005           # centre of mass ahead of the axle: the robot rests on its caster
 # Coulomb friction; pybullet multiplies the two coefficients of a contact

@@ -100,7 +100,7 @@ class BulletBackend:
             static and moving obstacles.
         sensor_height_m: height of the IR rays above the ground.
         max_wheel_torque_nm: the wheel motors' torque limit.
-        body_height_m, ground_clearance_m, body_mass_kg, wheel_mass_kg, wheel_width_m,
+        body_height_m, ground_clearance_m, body_mass_kg, wheel_mass_kg,
             caster_radius_m, com_offset_m: the multibody (see :class:`~hybridnav.sim.bullet_scene.RobotBuild`).
         wheel_friction, caster_friction, body_friction, ground_friction, wall_friction:
             friction coefficients (a contact's is the product of its two bodies').
@@ -120,7 +120,6 @@ class BulletBackend:
         ground_clearance_m: float = 0.002,
         body_mass_kg: float = 0.07,
         wheel_mass_kg: float = 0.005,
-        wheel_width_m: float = 0.002,
         caster_radius_m: float = 0.003,
         com_offset_m: float = 0.005,
         wheel_friction: float = 1.0,
@@ -139,7 +138,6 @@ class BulletBackend:
             "body_height_m": body_height_m,
             "body_mass_kg": body_mass_kg,
             "wheel_mass_kg": wheel_mass_kg,
-            "wheel_width_m": wheel_width_m,
             "caster_radius_m": caster_radius_m,
         }.items():
             check_number(f"sim.{key}", value, gt=0.0)
@@ -183,7 +181,6 @@ class BulletBackend:
             ground_clearance_m=float(ground_clearance_m),
             body_mass_kg=float(body_mass_kg),
             wheel_mass_kg=float(wheel_mass_kg),
-            wheel_width_m=float(wheel_width_m),
             caster_radius_m=float(caster_radius_m),
             com_offset_m=float(com_offset_m),
             wheel_friction=float(wheel_friction),
@@ -203,7 +200,7 @@ class BulletBackend:
         """Build the scene afresh with the robot at ``start`` at t = 0, and observe."""
         if robot.radius_m - self.build.caster_radius_m * 2.0 <= 0.0:
             raise HybridNavError(
-                f"sim.caster_radius_m: {self.build.caster_radius_m} m casters do not fit under "
+                f"sim.caster_radius_m: a {self.build.caster_radius_m} m caster does not fit under "
                 f"a robot of radius {robot.radius_m} m"
             )
         check_start(world, robot, start)
