@@ -205,11 +205,13 @@ def _rectangle(polygon_m: FloatArray) -> tuple[FloatArray, float, float, float] 
 def _convex_pieces(polygon_m: FloatArray) -> list[FloatArray]:
     """The polygon itself if convex, else convex pieces: the triangles of a constrained
     triangulation, merged greedily while two neighbours stay convex together."""
+    edges = np.roll(polygon_m, -1, axis=0) - polygon_m
+    turns = edges[:, 0] * np.roll(edges[:, 1], -1) - edges[:, 1] * np.roll(edges[:, 0], -1)
+    if np.all(turns >= -_RECT_TOL) or np.all(turns <= _RECT_TOL):
+        return [polygon_m]
     import shapely  # type: ignore[import-untyped, unused-ignore]
 
     outline = shapely.Polygon(polygon_m)
-    if outline.convex_hull.area - outline.area <= _RECT_TOL * max(outline.area, 1.0):
-        return [polygon_m]
     pieces = list(shapely.get_parts(shapely.constrained_delaunay_triangles(outline)))
     merged = True
     while merged:
