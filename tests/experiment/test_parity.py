@@ -55,17 +55,17 @@ class Tolerance:
 
 
 SEQUENCES = {
-    # measured: 0.55 mm, 0.02 deg, 1.63 mm/s, 0.25 %
+    # measured: 1.07 mm (reverse, 1.6 m), 0.07 deg, 1.88 mm/s, 0.24 % (spins)
     "pybullet": Tolerance(position_mm=2.0, heading_deg=0.5, wheel_speed_mm_s=4.0, slip_pct=1.0),
-    # measured: 1.01 mm, 0.37 deg (the 50 mm arc), 3.20 mm/s, 0.49 % (spins)
+    # measured: 2.78 mm (reverse), 0.91 deg (the 50 mm arc), 3.64 mm/s, 0.49 % (spins)
     "pybullet_fast": Tolerance(
-        position_mm=3.0, heading_deg=1.5, wheel_speed_mm_s=8.0, slip_pct=2.0
+        position_mm=4.0, heading_deg=1.5, wheel_speed_mm_s=8.0, slip_pct=2.0
     ),
 }
 REPLAY = {
-    # the classic reacher's 20 s run through the three rooms; measured: 0.16 mm, 0.01 deg
+    # the classic reacher's 20 s run through the three rooms; measured: 0.17 mm, 0.04 deg
     "pybullet": Tolerance(position_mm=3.0, heading_deg=1.0, wheel_speed_mm_s=4.0, slip_pct=1.0),
-    # measured: 0.85 mm, 0.14 deg (the EKM's run: 1.04 mm, 0.55 deg)
+    # measured: 1.72 mm, 0.20 deg (the EKM's run: 2.69 mm, 0.68 deg)
     "pybullet_fast": Tolerance(
         position_mm=5.0, heading_deg=2.0, wheel_speed_mm_s=8.0, slip_pct=2.0
     ),

@@ -464,7 +464,7 @@ def test_driving_into_a_wall_reports_contact_without_penetrating(
     trace = [sim.advance(step, WheelSpeeds(C_STAR, C_STAR)) for _ in range(1600 // step)]
     penetration = max(o.pose.x_m + R - 0.1 for o in trace)
     first = next(o.t_ms for o in trace if o.contact)
-    # measured: 0.46 mm (pybullet), 0.42 mm (pybullet_fast) at full speed
+    # measured: 0.41 mm (pybullet), 0.32 mm (pybullet_fast) at full speed
     assert penetration < 0.001
     assert trace[-1].contact
     assert trace[-1].pose.x_m == pytest.approx(0.1 - R, abs=1e-4)
@@ -513,7 +513,7 @@ def test_full_speed_straight_covers_the_kinematic_distance(
         sim.advance(1024, WheelSpeeds(C_STAR, C_STAR)),
         kin.advance(1024, WheelSpeeds(C_STAR, C_STAR)),
     )
-    # measured: 21 um short
+    # measured: 56 um (pybullet), 169 um (pybullet_fast) short
     assert math.hypot(obs.pose.x_m - expected.pose.x_m, obs.pose.y_m - expected.pose.y_m) < 0.001
     assert obs.pose.heading_rad == pytest.approx(0.4, abs=1e-3)
     assert obs.wheels.left_mps == pytest.approx(expected.wheels.left_mps, rel=0.01)
