@@ -172,7 +172,7 @@ def _train_on_backend(
     """``hnav train`` on a backend the compiled loops cannot stand in for (sim=pybullet)."""
     if cfg.get("resume"):
         raise HybridNavError(
-            f"resume: trials on sim={where.name} cannot be resumed (a physics state is not "
+            f"resume: trials on the {where.name} backend cannot be resumed (a physics state is not "
             "checkpointed); train again, or fine-tune a saved model with init_model=PATH"
         )
     jobs = [
@@ -183,7 +183,7 @@ def _train_on_backend(
     what = "fine-tuning" if init_model is not None else "training"
     print(
         f"{what} {protocol.n_trials} {settings.mapping} trial(s) for {protocol.train_steps} steps "
-        f"on sim={where.name}, {protocol.n_workers()} process(es)",
+        f"on the {where.name} backend, {protocol.n_workers()} process(es)",
         flush=True,
     )
     outcomes = run_backend_trials(jobs, protocol.n_workers())
@@ -356,7 +356,7 @@ def summary(
     eps = protocol.epsilons_m
     lines = [
         f"{mapping} mapping, {len(evaluation.per_trial)} trial(s) x {protocol.test_targets} "
-        f"targets on sim={sim}:"
+        f"targets on the {sim} backend:"
     ]
     m, o = evaluation.pooled, evaluation.oracle
     lines.append(

@@ -104,7 +104,8 @@ def build_robot(
     axle, keeps it from tipping.  A wheel's collision shape is a sphere of its radius: a
     narrow tyre touches the floor at one point, and a sphere gives bullet exactly that
     contact, where a cylinder's manifold keeps four points a wheel for the solver (35 %
-    slower per step, the same motion within 0.3 mm).
+    slower per step; with either, the parity sequences stay within 1.1 mm of the kinematic
+    robot).
     """
     half_h = 0.5 * build.body_height_m
     base_z = build.ground_clearance_m + half_h

@@ -152,7 +152,7 @@ def test_train_and_eval_on_pybullet(tmp_path: Path) -> None:
         "train", *TINY, f"init_model={init}", f"paths.output_dir={tmp_path / 'tuned'}", cwd=tmp_path
     )
     assert tuned.returncode == 0, tuned.stderr
-    assert "fine-tuning 1 indirect trial(s) for 30 steps on sim=pybullet" in tuned.stdout
+    assert "fine-tuning 1 indirect trial(s) for 30 steps on the pybullet backend" in tuned.stdout
     model = read_model(tmp_path / "tuned" / "ekm.h5")
     assert model.curve is not None
     assert model.curve.steps.tolist() == [0, 30]
@@ -178,4 +178,4 @@ def test_resume_on_pybullet_is_refused(tmp_path: Path) -> None:
     assert result.returncode == 2
     line = result.stderr.strip().splitlines()[-1]
     assert line.startswith("hnav: error: resume: ")
-    assert "sim=pybullet" in line
+    assert "pybullet backend" in line
