@@ -39,6 +39,32 @@ class TargetOutcomes:
     capped: FloatArray
     legs_m: FloatArray
 
+    @classmethod
+    def empty(cls, n: int, n_epsilons: int) -> TargetOutcomes:
+        """Arrays for ``n`` targets and ``n_epsilons`` epsilons, to be filled in."""
+        return cls(
+            final_m=np.empty(n),
+            closest_m=np.empty(n),
+            first_steps=np.empty((n, n_epsilons)),
+            ticks=np.empty(n),
+            capped=np.empty(n),
+            legs_m=np.empty(n),
+        )
+
+
+def trial_test_inputs(
+    protocol: ProtocolSettings, streams: TrialStreams
+) -> tuple[FloatArray, np.random.Generator, FloatArray]:
+    """A test's targets, its simulator's generator and its sensing draws (one per tick).
+
+    Made afresh from the trial's test stream, so every test of a trial is the same test.
+    """
+    targets_rng, motor_rng, sense_rng = streams.generator("test").spawn(3)
+    n = protocol.test_targets
+    targets = disc_targets(targets_rng, n, protocol.test_disc_radius_m)
+    sense = sense_rng.standard_normal((n * (protocol.test_step_cap + 1), 2))
+    return targets, motor_rng, sense
+
 
 def run_test(
     model: EkmModel,
@@ -50,22 +76,13 @@ def run_test(
     """One §3.1 test of ``model`` (or of an oracle) with learning off."""
     from hybridnav.experiment import _trial_kernel as kernel
 
-    targets_rng, motor_rng, sense_rng = streams.generator("test").spawn(3)
-    n = protocol.test_targets
-    targets = disc_targets(targets_rng, n, protocol.test_disc_radius_m)
+    targets, motor_rng, sense = trial_test_inputs(protocol, streams)
+    n = len(targets)
     # enough draws for every target to hit the cap and then coast for the longest allowed
     per_target = protocol.test_step_cap * arena.chunks_per_step + 257
     motor = motor_rng.standard_normal((n * per_target, 2))
-    sense = sense_rng.standard_normal((n * (protocol.test_step_cap + 1), 2))
     eps = np.array(protocol.epsilons_m)
-    out = TargetOutcomes(
-        final_m=np.empty(n),
-        closest_m=np.empty(n),
-        first_steps=np.empty((n, len(eps))),
-        ticks=np.empty(n),
-        capped=np.empty(n),
-        legs_m=np.empty(n),
-    )
+    out = TargetOutcomes.empty(n, len(eps))
     state = np.zeros(kernel.N_STATE)
     kernel.test_kernel(
         state,

@@ -37,12 +37,12 @@ from hybridnav.experiment.assessment import (
     ReachingMetrics,
     TargetOutcomes,
     evaluation_of,
+    trial_test_inputs,
 )
 from hybridnav.experiment.protocol import (
     Arena,
     ProtocolSettings,
     TrialStreams,
-    disc_targets,
     parallel_map,
 )
 from hybridnav.experiment.trials import TrialOutcome, training_targets
@@ -53,10 +53,8 @@ from hybridnav.signals import (
     STOP,
     Observation,
     Pose,
-    SensoryInput,
     WheelSpeeds,
     egocentric,
-    sensed_point,
 )
 from hybridnav.world.model import World
 
@@ -172,19 +170,9 @@ def run_test_on_backend(
     """One §3.1 test of ``model`` (or an oracle) on a fresh backend, learning off."""
     from hybridnav.experiment import _trial_kernel as kernel
 
-    targets_rng, motor_rng, sense_rng = streams.generator("test").spawn(3)
-    n = protocol.test_targets
-    targets = disc_targets(targets_rng, n, protocol.test_disc_radius_m)
-    sense = sense_rng.standard_normal((n * (protocol.test_step_cap + 1), 2))
+    targets, motor_rng, sense = trial_test_inputs(protocol, streams)
     arena, eps = where.arena, np.array(protocol.epsilons_m)
-    out = TargetOutcomes(
-        final_m=np.empty(n),
-        closest_m=np.empty(n),
-        first_steps=np.empty((n, len(eps))),
-        ticks=np.empty(n),
-        capped=np.empty(n),
-        legs_m=np.empty(n),
-    )
+    out = TargetOutcomes.empty(len(targets), len(eps))
     reach_ms = arena.chunks_per_step * arena.chunk_ms
     state = np.zeros(kernel.N_STATE)
     sim = where.backend()
@@ -199,17 +187,8 @@ def run_test_on_backend(
             n_ticks, capped = 0, False
             while True:
                 pose = obs.pose
-                alpha, d = sensed_point(
-                    pose.x_m,
-                    pose.y_m,
-                    pose.heading_rad,
-                    float(target[0]),
-                    float(target[1]),
-                    float(arena.sensing_noise[0]),
-                    float(arena.sensing_noise[1]),
-                    float(sense[row, 0]),
-                    float(sense[row, 1]),
-                )
+                u_p = sense_checkpoint(pose, target, where.robot, sense[row])
+                alpha, d = u_p.alpha_rad, u_p.d_m
                 row += 1
                 body_x, body_y = d * math.cos(alpha), d * math.sin(alpha)
                 if protocol.stop_rule == "coast":
@@ -226,7 +205,7 @@ def run_test_on_backend(
                     capped = True
                     break
                 if reacher == "ekm":
-                    command = model.command(SensoryInput(alpha, d))
+                    command = model.command(u_p)
                 else:
                     state[[kernel.S_X, kernel.S_Y, kernel.S_HEADING]] = pose.as_array()
                     state[[kernel.S_LEFT, kernel.S_RIGHT]] = obs.wheels.as_array()

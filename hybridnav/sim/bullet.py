@@ -35,8 +35,8 @@ from hybridnav.robot.motors import LAG, MOTOR_MODELS, motor_step, shape_command
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import FloatArray, Observation, Pose, WheelSpeeds, wrap_angle
 from hybridnav.sim import bullet_scene as scene
+from hybridnav.sim.checks import check_duration, check_start
 from hybridnav.sim.noise import NoiseRows
-from hybridnav.sim.start import check_start
 from hybridnav.world.model import World, WorldChange
 
 INSTALL_HINT = 'sim=pybullet needs pybullet: pip install "hybridnav[bullet]"'
@@ -255,11 +255,7 @@ class BulletBackend:
             raise RuntimeError("advance() before reset()")
         if duration_ms == 0:
             return self._obs
-        if duration_ms < 0 or duration_ms % self.substep_ms:
-            raise HybridNavError(
-                f"sim: advance by {duration_ms} ms is not a positive multiple of "
-                f"sim.substep_ms={self.substep_ms}"
-            )
+        check_duration(duration_ms, self.substep_ms)
         pb, client, robot = self._pb, self._client, self._robot
         motor_draws, ir_draws = self._noise.take()
         slip = 1.0 + self._noise_scale * robot.motor_noise_rel * motor_draws

@@ -23,6 +23,7 @@ from hybridnav.robot.kinematics import drive_step
 from hybridnav.robot.motors import MOTOR_MODELS, motor_step, shape_command
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import FloatArray, Observation, Pose, WheelSpeeds, wrap_angle
+from hybridnav.sim.checks import check_duration, check_start
 from hybridnav.sim.noise import NoiseRows
 from hybridnav.sim.params import (
     P_IR_MAX,
@@ -31,7 +32,6 @@ from hybridnav.sim.params import (
     P_MOTOR_MODEL,
     P_MOTOR_NOISE,
 )
-from hybridnav.sim.start import check_start
 from hybridnav.world.geometry import SolidGeometry, ray_cast, solid_geometry
 from hybridnav.world.model import World, WorldChange
 
@@ -157,11 +157,7 @@ class KinematicBackend:
             raise RuntimeError("advance() before reset()")
         if duration_ms == 0:
             return self._obs
-        if duration_ms < 0 or duration_ms % self.substep_ms:
-            raise HybridNavError(
-                f"sim: advance by {duration_ms} ms is not a positive multiple of "
-                f"sim.substep_ms={self.substep_ms}"
-            )
+        check_duration(duration_ms, self.substep_ms)
         n_sub = duration_ms // self.substep_ms
         dt_s, t0_s = self.substep_ms / 1000.0, self._t_ms / 1000.0
         motor_draws, ir_draws = self._noise.take()

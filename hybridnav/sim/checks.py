@@ -1,4 +1,4 @@
-"""The start-pose check every backend runs at ``reset``: the robot must begin clear."""
+"""Checks every backend makes: the robot must begin clear; time moves in whole substeps."""
 
 from __future__ import annotations
 
@@ -34,4 +34,13 @@ def check_start(
         raise HybridNavError(
             f"{world.source}: start: the robot (radius {robot.radius_m} m) at "
             f"({start.x_m}, {start.y_m}) overlaps a wall or obstacle (clearance {clear:.4f} m)"
+        )
+
+
+def check_duration(duration_ms: int, substep_ms: int) -> None:
+    """Raise HybridNavError unless ``duration_ms`` is a positive multiple of ``substep_ms``."""
+    if duration_ms < 0 or duration_ms % substep_ms:
+        raise HybridNavError(
+            f"sim: advance by {duration_ms} ms is not a positive multiple of "
+            f"sim.substep_ms={substep_ms}"
         )
