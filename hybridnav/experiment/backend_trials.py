@@ -59,6 +59,8 @@ from hybridnav.signals import (
 from hybridnav.world.model import World
 
 ORIGIN = Pose(0.0, 0.0, 0.0)
+PINNED_FRACTION = 0.5
+"""Warn when the robot touched something in more than this share of a test interval."""
 _COAST_CHUNKS = 256
 
 
@@ -128,6 +130,8 @@ class BackendTrainer:
         self._ticks = 0
         self._last_pose: Pose | None = None
         self._c_p = STOP
+        self.contact_steps = 0
+        """Steps during which the body touched something."""
 
     def train_until(self, step: int) -> None:
         """Train up to ``step`` ticks in all."""
@@ -151,8 +155,11 @@ class BackendTrainer:
                 self._ticks = 0
             self._c_p = self.reacher.command(u_p)
             self._ticks += 1
+            touched = False
             for _ in range(self.chunks_per_step):
                 self.obs = self.sim.advance(self.chunk_ms, self._c_p)
+                touched |= self.obs.contact
+            self.contact_steps += touched
             self.steps_done += 1
 
     def close(self) -> None:
@@ -316,23 +323,32 @@ def run_backend_trial(job: BackendTrialJob, progress: ProgressFn | None = None) 
     steps: list[int] = []
     curve: list[ReachingMetrics] = []
     last_test = None
+    say: ProgressFn = progress or (lambda line: None)
     try:
         for step in protocol.test_steps():
             t0 = time.perf_counter()
+            since, touched = trainer.steps_done, trainer.contact_steps
             trainer.train_until(step)
             t1 = time.perf_counter()
+            if step > since and trainer.contact_steps - touched > PINNED_FRACTION * (step - since):
+                share = (trainer.contact_steps - touched) / (step - since)
+                say(
+                    f"warning: trial {job.trial} was against a surface in {share:.0%} of steps "
+                    f"{since}-{step}: a robot pushing a wall with both tyres slipping cannot "
+                    "turn away, and what it learns there is not its free motion; train in a "
+                    "world it cannot reach the walls of (world=open_field_large)"
+                )
             last_test = run_test_on_backend(model, where, protocol, streams)
             metrics = ReachingMetrics.of([last_test])
             test_s += time.perf_counter() - t1
             train_s += t1 - t0
             steps.append(step)
             curve.append(metrics)
-            if progress is not None:
-                progress(
-                    f"{model.settings.mapping} trial {job.trial} on {where.name}: step "
-                    f"{step:>7d}/{protocol.train_steps}  E = "
-                    f"{1000 * metrics.mean_positioning_error_m:.2f} mm"
-                )
+            say(
+                f"{model.settings.mapping} trial {job.trial} on {where.name}: step "
+                f"{step:>7d}/{protocol.train_steps}  E = "
+                f"{1000 * metrics.mean_positioning_error_m:.2f} mm"
+            )
     finally:
         trainer.close()
     final = None

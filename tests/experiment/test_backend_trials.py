@@ -179,3 +179,31 @@ def test_resume_on_pybullet_is_refused(tmp_path: Path) -> None:
     line = result.stderr.strip().splitlines()[-1]
     assert line.startswith("hnav: error: resume: ")
     assert "pybullet backend" in line
+
+
+def test_a_pinned_trial_is_warned_about(open_field: World) -> None:
+    """In a box barely larger than the robot every move touches a wall: the trial says so."""
+    from dataclasses import replace
+
+    from hybridnav.world.model import Bounds
+
+    box = replace(open_field, bounds=Bounds(-0.03, -0.03, 0.03, 0.03))
+    robot = RobotSpec()
+    arena = Arena.of(robot, box, 8, "slide", 1024, 128)
+    protocol = ProtocolSettings(
+        n_trials=1, train_steps=20, test_interval_steps=20, test_targets=1, test_step_cap=2
+    )
+    where = BackendArena({"name": "kinematic"}, robot, box, arena)
+    lines: list[str] = []
+    run_backend_trial(BackendTrialJob(EkmSettings(), where, protocol, 0, 0), lines.append)
+    warnings = [line for line in lines if line.startswith("warning: trial 0 was against a surface")]
+    assert len(warnings) == 1, lines
+    assert "steps 0-20" in warnings[0]
+    assert "world=open_field_large" in warnings[0]
+    # and an open field gives none
+    lines.clear()
+    where = BackendArena(
+        {"name": "kinematic"}, robot, open_field, Arena.of(robot, open_field, 8, "slide", 1024, 128)
+    )
+    run_backend_trial(BackendTrialJob(EkmSettings(), where, protocol, 0, 0), lines.append)
+    assert not [line for line in lines if line.startswith("warning")], lines

@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -15,15 +16,26 @@ from hybridnav.plan.grid import GridPlanner
 from hybridnav.signals import Pose
 from hybridnav.world.files import load_world, resolve_world
 from hybridnav.world.geometry import clearance, inside_solid, solid_geometry
+from hybridnav.world.model import World
 
 PLANNERS = [CellsPlanner, GridPlanner]
+
+
+def _built(planner: type, world: World) -> Any:
+    """The planner with its defaults, the grid coarsened to at most 1000 cells a side (it
+    refuses the 100 m training field at 1 cm)."""
+    if planner is GridPlanner:
+        b = world.bounds
+        span_m = max(b.x_max_m - b.x_min_m, b.y_max_m - b.y_min_m)
+        return GridPlanner(resolution_m=max(0.01, span_m / 1000))
+    return planner()
 
 
 @pytest.mark.parametrize("planner", PLANNERS, ids=["cells", "grid"])
 @pytest.mark.parametrize("path", WORLDS, ids=[p.stem for p in WORLDS])
 def test_valid_plan_on_every_shipped_world(planner: type, path: Path) -> None:
     world = load_world(path).known()
-    plan = planner().plan(world, world.start, world.goal_m)
+    plan = _built(planner, world).plan(world, world.start, world.goal_m)
     assert_valid_plan(world, world.start.xy_m, plan)
 
 
@@ -32,7 +44,7 @@ def test_valid_plan_on_every_shipped_world(planner: type, path: Path) -> None:
 def test_valid_plan_when_every_obstacle_is_known(planner: type, path: Path) -> None:
     # the full world: discs and concave polygons, the decomposition's harder cases
     world = load_world(path)
-    plan = planner().plan(world, world.start, world.goal_m)
+    plan = _built(planner, world).plan(world, world.start, world.goal_m)
     assert_valid_plan(world, world.start.xy_m, plan)
 
 

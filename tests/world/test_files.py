@@ -16,7 +16,8 @@ from hybridnav.resources import data_dir
 from hybridnav.world.files import list_worlds, load_world, resolve_world, world_from_dict
 from hybridnav.world.geometry import signed_area
 
-SHIPPED = ["open_field", "three_rooms", "three_rooms_changing", "three_rooms_moving_obstacle"]
+SHIPPED = ["open_field", "open_field_large", "three_rooms", "three_rooms_changing"]
+SHIPPED += ["three_rooms_moving_obstacle"]
 SHIPPED += ["three_rooms_static_obstacle", "three_rooms_u_trap"]
 THREE_ROOMS = [name for name in SHIPPED if name.startswith("three_rooms")]
 DELETE = object()
