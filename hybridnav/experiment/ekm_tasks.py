@@ -41,6 +41,8 @@ from hybridnav.experiment.trials import TrialJob, TrialOutcome, run_trials
 METRICS_SCHEMA = "hybridnav.metrics"
 METRICS_VERSION = 1
 _MODEL_KEYS = ("name", "model", "trial", "init_seed")
+UNTRAINED_WANDER_M = 15.0
+"""How far from the origin an untrained map drove in 20,000 steps (13 m, kinematic, 5 trials)."""
 
 
 def build_protocol(cfg: DictConfig) -> ProtocolSettings:
@@ -186,6 +188,15 @@ def _train_on_backend(
         f"on the {where.name} backend, {protocol.n_workers()} process(es)",
         flush=True,
     )
+    b = where.world.bounds
+    reach_m = min(-b.x_min_m, -b.y_min_m, b.x_max_m, b.y_max_m)
+    if init_model is None and reach_m < UNTRAINED_WANDER_M:
+        print(
+            f"note: an untrained map wanders up to about {UNTRAINED_WANDER_M:.0f} m from the "
+            f"origin and the walls of {where.world.name} are {reach_m:g} m away; a physical "
+            "robot pushing a wall can stay pinned there (world=open_field_large avoids it)",
+            flush=True,
+        )
     outcomes = run_backend_trials(jobs, protocol.n_workers())
     return _write_training(
         cfg, out, outcomes, protocol, settings, seed, time.perf_counter() - start

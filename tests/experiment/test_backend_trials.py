@@ -153,6 +153,7 @@ def test_train_and_eval_on_pybullet(tmp_path: Path) -> None:
     )
     assert tuned.returncode == 0, tuned.stderr
     assert "fine-tuning 1 indirect trial(s) for 30 steps on the pybullet backend" in tuned.stdout
+    assert "note:" not in tuned.stdout  # a trained map stays near its targets
     model = read_model(tmp_path / "tuned" / "ekm.h5")
     assert model.curve is not None
     assert model.curve.steps.tolist() == [0, 30]
@@ -207,3 +208,13 @@ def test_a_pinned_trial_is_warned_about(open_field: World) -> None:
     )
     run_backend_trial(BackendTrialJob(EkmSettings(), where, protocol, 0, 0), lines.append)
     assert not [line for line in lines if line.startswith("warning")], lines
+
+
+@pytest.mark.bullet
+def test_training_from_scratch_near_walls_says_where_to_train(tmp_path: Path) -> None:
+    pytest.importorskip("pybullet")
+    short = ("protocol.train_steps=4", "protocol.test_interval_steps=4", "protocol.test_step_cap=2")
+    result = hnav("train", *TINY, *short, f"paths.output_dir={tmp_path}", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "walls of open_field are 2 m away" in result.stdout
+    assert "world=open_field_large" in result.stdout
