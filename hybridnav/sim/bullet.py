@@ -1,10 +1,10 @@
 """BulletBackend (``sim=pybullet``): the same robot and world under rigid-body dynamics.
 
 The world file becomes a pybullet scene (walls, closed doorways and polygon obstacles as
-extruded boxes or convex prisms, discs as cylinders, moving obstacles as kinematically
-driven cylinders, timed changes adding or removing bodies); the robot is a Khepera-like
-multibody (:func:`hybridnav.sim.bullet_scene.build_robot`) whose two wheels are velocity
-motors with a torque limit.  What is the same as on the kinematic backend, by construction:
+extruded boxes or convex prisms, discs as cylinders, moving obstacles as heavy cylinders
+set moving along their paths every step, timed changes adding or removing bodies); the
+robot is a Khepera-like multibody (:func:`hybridnav.sim.bullet_scene.build_robot`) whose
+two wheels are velocity motors with a torque limit.  What is the same as on the kinematic backend, by construction:
 the command shaping, the motor model (the spec's lag or acceleration limit sets each
 wheel's target speed every substep), the motor and IR noise, and the IR response to the
 distance a ray travels.  What physics adds: wheel slip, the body's inertia, the motors'
