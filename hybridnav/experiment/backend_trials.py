@@ -353,11 +353,8 @@ def run_backend_trial(job: BackendTrialJob, progress: ProgressFn | None = None) 
         trainer.close()
     final = None
     if job.final_evaluation and last_test is not None:
-        final = (
-            last_test,
-            run_test_on_backend(model, where, protocol, streams, "oracle"),
-            run_test_on_backend(model, where, protocol, streams, "oracle_forward"),
-        )
+        # the last test of training is the final test of the map: only the oracles remain
+        final = _evaluate_backend_trial((model, where, protocol, job.seed, job.trial), last_test)
     return TrialOutcome(
         trial=job.trial,
         model=model,
@@ -381,11 +378,13 @@ def run_backend_trials(jobs: list[BackendTrialJob], workers: int) -> list[TrialO
 
 def _evaluate_backend_trial(
     args: tuple[EkmModel, BackendArena, ProtocolSettings, int, int],
+    ekm: TargetOutcomes | None = None,
 ) -> tuple[TargetOutcomes, TargetOutcomes, TargetOutcomes]:
+    """The map's test and both oracles' on the backend (``ekm``: the map's, if just run)."""
     model, where, protocol, seed, trial = args
     streams = TrialStreams.of(seed, trial)
     return (
-        run_test_on_backend(model, where, protocol, streams, "ekm"),
+        ekm if ekm is not None else run_test_on_backend(model, where, protocol, streams, "ekm"),
         run_test_on_backend(model, where, protocol, streams, "oracle"),
         run_test_on_backend(model, where, protocol, streams, "oracle_forward"),
     )

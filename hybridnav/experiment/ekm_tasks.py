@@ -37,6 +37,8 @@ from hybridnav.experiment.build import (
 )
 from hybridnav.experiment.protocol import Arena, ProtocolSettings
 from hybridnav.experiment.trials import TrialJob, TrialOutcome, run_trials
+from hybridnav.robot.spec import RobotSpec
+from hybridnav.world.model import World
 
 METRICS_SCHEMA = "hybridnav.metrics"
 METRICS_VERSION = 1
@@ -66,12 +68,16 @@ def build_arena(cfg: DictConfig) -> Arena:
     On another backend the arena still serves: the stop rule's rest point and the oracles
     predict with the kinematic model, at that backend's substep.
     """
+    return _arena_of(cfg, build_robot(cfg), build_world(cfg))
+
+
+def _arena_of(cfg: DictConfig, robot: RobotSpec, world: World) -> Arena:
     backend = build_slot(cfg, "sim")  # validated, with its defaults filled in
     try:
         settings = build_settings(cfg)
         return Arena.of(
-            build_robot(cfg),
-            build_world(cfg),
+            robot,
+            world,
             backend.substep_ms,
             getattr(backend, "contact", "slide"),
             settings.reach_period_ms,
@@ -87,7 +93,8 @@ def backend_arena(cfg: DictConfig) -> BackendArena | None:
     sim = node(cfg, "sim")
     if sim.get("name") == "kinematic":
         return None
-    return BackendArena(sim, build_robot(cfg), build_world(cfg), build_arena(cfg))
+    robot, world = build_robot(cfg), build_world(cfg)
+    return BackendArena(sim, robot, world, _arena_of(cfg, robot, world))
 
 
 def _fingerprint(cfg: DictConfig) -> str:
@@ -110,14 +117,14 @@ def train(cfg: DictConfig) -> Path:
 
     seed = check_seed(cfg.seed)
     protocol = build_protocol(cfg)
-    arena = build_arena(cfg)
+    where = backend_arena(cfg)
+    arena = build_arena(cfg) if where is None else where.arena
     settings = build_ekm_settings(cfg)
     init_model: EkmModel | None = None
     if cfg.get("init_model"):
         init_model = read_model(str(cfg.init_model)).trial_model(cfg.reacher.get("trial"))
         settings = init_model.settings
     out = output_dir(cfg)
-    where = backend_arena(cfg)
     if where is not None:
         return _train_on_backend(cfg, where, protocol, settings, init_model, seed, out)
     resume_dir = Path(str(cfg.resume)) if cfg.get("resume") else None
