@@ -26,7 +26,15 @@ from hybridnav.robot.sensing import sense_checkpoint
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.runtime.events import EventKind, EventQueue
 from hybridnav.runtime.recorder import EventBlock, Recorder
-from hybridnav.signals import STOP, Checkpoints, Observation, Pose, WheelSpeeds, egocentric
+from hybridnav.signals import (
+    STOP,
+    Checkpoints,
+    Observation,
+    Pose,
+    SensoryInput,
+    WheelSpeeds,
+    egocentric,
+)
 from hybridnav.world.model import World, WorldChange
 
 REACHED = "reached"
@@ -146,10 +154,89 @@ class RunResult:
         return max(len(self.plans) - 1, 0)
 
 
+@dataclass(frozen=True, slots=True)
+class ActiveCheckpoint:
+    """The checkpoint the robot steers to, as sensed, after passing those already reached.
+
+    Attributes:
+        index: its index in the plan (the goal's once the goal is reached).
+        u_p: its (alpha, d) as the robot senses it.
+        passed: checkpoints passed in this sensing, the goal included.
+        goal_reached: whether the goal lies within ``goal_tolerance_m``.
+    """
+
+    index: int
+    u_p: SensoryInput
+    passed: int
+    goal_reached: bool
+
+
+def sense_active_checkpoint(
+    checkpoints: Checkpoints,
+    index: int,
+    pose: Pose,
+    robot: RobotSpec,
+    settings: RuntimeSettings,
+    sense_rng: np.random.Generator,
+) -> ActiveCheckpoint:
+    """Sense checkpoint ``index`` of the plan from ``pose``, passing each one already reached.
+
+    An intermediate checkpoint counts as reached within ``checkpoint_tolerance_m`` and the
+    goal (the last one) within ``goal_tolerance_m``, both judged on the sensed distance d.
+    Each sensing draws two standard normals from ``sense_rng`` (the u_p noise, §2.2).
+    """
+    last = len(checkpoints) - 1
+    passed = 0
+    while True:
+        u_p = sense_checkpoint(pose, checkpoints[index], robot, sense_rng.standard_normal(2))
+        is_goal = index == last
+        tolerance = settings.goal_tolerance_m if is_goal else settings.checkpoint_tolerance_m
+        if u_p.d_m >= tolerance:
+            return ActiveCheckpoint(index, u_p, passed, goal_reached=False)
+        passed += 1
+        if is_goal:
+            return ActiveCheckpoint(index, u_p, passed, goal_reached=True)
+        index += 1
+
+
+@dataclass(slots=True)
+class ProgressWatch:
+    """Asks for a new plan when the checkpoint has come no closer for a while.
+
+    Progress is coming ``progress_m`` closer than the best distance so far; without it for
+    ``limit_ms`` (0: never) the robot is stalled, and the watch starts over.
+    """
+
+    limit_ms: int
+    progress_m: float
+    best_distance_m: float = math.inf
+    since_ms: int = 0
+
+    def restart(self, now_ms: int) -> None:
+        """A new checkpoint (or plan) from ``now_ms``: no distance to beat yet."""
+        self.best_distance_m = math.inf
+        self.since_ms = now_ms
+
+    def stalled(self, d_m: float, now_ms: int) -> bool:
+        """Whether the checkpoint, now ``d_m`` away, has come no closer for ``limit_ms``."""
+        if not self.limit_ms:
+            return False
+        if d_m < self.best_distance_m - self.progress_m:
+            self.best_distance_m = d_m
+            self.since_ms = now_ms
+            return False
+        if now_ms - self.since_ms >= self.limit_ms:
+            self.best_distance_m = d_m
+            self.since_ms = now_ms
+            return True
+        return False
+
+
 @dataclass(slots=True)
 class _State:
     obs: Observation
     world: World
+    progress: ProgressWatch
     c_p: WheelSpeeds = STOP
     c_o: WheelSpeeds = STOP
     motor: WheelSpeeds = STOP
@@ -163,8 +250,6 @@ class _State:
     in_contact: bool = False
     path_length_m: float = 0.0
     outcome: str | None = None
-    best_distance_m: float = math.inf
-    progress_t_ms: int = 0
 
 
 class Runtime:
@@ -218,7 +303,8 @@ class Runtime:
         keep = recorder is None
         recorder = recorder or Recorder(self.robot.n_ir)
         obs = self.sim.reset(world, self.robot, start or world.start, sim_rng)
-        s = _State(obs=obs, world=world)
+        progress = ProgressWatch(self.settings.no_progress_ms, self.settings.progress_m)
+        s = _State(obs=obs, world=world, progress=progress)
         queue = EventQueue()
         for change in world.changes:
             queue.push(change.t_ms, EventKind.WORLD, change)
@@ -290,7 +376,7 @@ class Runtime:
             self.sim.apply(payload)
             known_before = s.world.known()
             s.world = s.world.apply(payload)
-            if _known_solids_differ(known_before, s.world.known()):
+            if known_solids_differ(known_before, s.world.known()):
                 queue.push(now_ms, EventKind.PLANNER, PLAN_WORLD_CHANGE)
 
     def _plan(self, s: _State, reason: str, now_ms: int) -> None:
@@ -307,8 +393,7 @@ class Runtime:
             # target reacher takes it at its next tick
             s.checkpoint_index = 0
             s.checkpoint_ticks = 0
-            s.best_distance_m = math.inf
-            s.progress_t_ms = now_ms
+            s.progress.restart(now_ms)
 
     def _reach(self, s: _State, queue: EventQueue, now_ms: int) -> None:
         """The target-reaching tick: learn from the last move, pick the checkpoint, emit c_p."""
@@ -322,47 +407,25 @@ class Runtime:
             return
         checkpoints = s.plans[-1].checkpoints_m
         cap = self.settings.checkpoint_step_cap
-        while True:
-            is_goal = s.checkpoint_index == len(checkpoints) - 1
-            if cap and s.checkpoint_ticks >= cap and not is_goal:
-                s.checkpoint_index += 1
-                s.checkpoint_ticks = 0
-                continue
-            u_p = sense_checkpoint(
-                pose,
-                checkpoints[s.checkpoint_index],
-                self.robot,
-                self._sense_rng.standard_normal(2),
-            )
-            tolerance = (
-                self.settings.goal_tolerance_m if is_goal else self.settings.checkpoint_tolerance_m
-            )
-            if u_p.d_m >= tolerance:
-                s.c_p = self.reacher.command(u_p)
-                s.checkpoint_ticks += 1
-                self._watch_progress(s, u_p.d_m, queue, now_ms)
-                return
-            s.checkpoints_reached += 1
-            if is_goal:
-                s.goal_reached = True
-                s.c_p = STOP
-                return
+        if cap and s.checkpoint_ticks >= cap and s.checkpoint_index < len(checkpoints) - 1:
+            # give up this checkpoint for the next (the §3.1 protocol's random targets)
             s.checkpoint_index += 1
             s.checkpoint_ticks = 0
-            s.best_distance_m = math.inf
-            s.progress_t_ms = now_ms
-
-    def _watch_progress(self, s: _State, d_m: float, queue: EventQueue, now_ms: int) -> None:
-        """Ask for a new plan when the checkpoint has come no closer for ``no_progress_ms``."""
-        limit_ms = self.settings.no_progress_ms
-        if not limit_ms:
+        active = sense_active_checkpoint(
+            checkpoints, s.checkpoint_index, pose, self.robot, self.settings, self._sense_rng
+        )
+        s.checkpoints_reached += active.passed
+        if active.passed:
+            s.checkpoint_ticks = 0
+            s.progress.restart(now_ms)
+        s.checkpoint_index = active.index
+        if active.goal_reached:
+            s.goal_reached = True
+            s.c_p = STOP
             return
-        if d_m < s.best_distance_m - self.settings.progress_m:
-            s.best_distance_m = d_m
-            s.progress_t_ms = now_ms
-        elif now_ms - s.progress_t_ms >= limit_ms:
-            s.best_distance_m = d_m
-            s.progress_t_ms = now_ms
+        s.c_p = self.reacher.command(active.u_p)
+        s.checkpoint_ticks += 1
+        if s.progress.stalled(active.u_p.d_m, now_ms):
             queue.push(now_ms, EventKind.PLANNER, PLAN_NO_PROGRESS)
 
     def _record(self, s: _State, recorder: Recorder, kind: int) -> None:
@@ -390,7 +453,7 @@ class Runtime:
         )
 
 
-def _known_solids_differ(before: World, after: World) -> bool:
+def known_solids_differ(before: World, after: World) -> bool:
     """Whether a change altered what the planner knows (a doorway, a known obstacle)."""
     doors = [d.is_open for d in before.doorways] != [d.is_open for d in after.doorways]
     obstacles = [o.present for o in before.obstacles] != [o.present for o in after.obstacles]

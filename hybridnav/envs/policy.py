@@ -1,0 +1,130 @@
+"""The paper's controller as a policy for :class:`~hybridnav.envs.navigation.NavigationEnv`.
+
+:class:`HybridPolicy` runs target reaching, obstacle avoidance and command fusion (Fig. 1) on
+the env's observations, at the runtime's periods: c_p is recomputed every
+``runtime.reach_period_ms`` and c_o at every step, and each step sends the fused c (Eq. 10).
+An RL policy and the EKM then drive the same robot through the same loop and worlds.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from hybridnav.envs.navigation import NavigationEnv
+from hybridnav.errors import HybridNavError
+from hybridnav.protocols import Fusion, ObstacleAvoider, TargetReacher
+from hybridnav.signals import STOP, SensoryInput
+
+
+class HybridPolicy:
+    """obs -> action: c = fuse(c_p, c_o) with c_p from u_p and c_o from u_o (§2.2-2.5).
+
+    Stateful: c_p is held between reach ticks, so call :meth:`reset` whenever the env resets.
+
+    Args:
+        reacher: target reaching, u_p -> c_p.
+        avoider: obstacle avoidance, u_o (raw IR readings) -> c_o.
+        fusion: c_p, c_o -> c.
+        n_ir: IR readings at the front of the observation.
+        ir_max_reading: the env's IR scale (observations hold readings / this).
+        reach_every_steps: recompute c_p every this many steps (reach period / step period).
+        max_wheel_speed_mps: c*, the action's bound.
+    """
+
+    def __init__(
+        self,
+        reacher: TargetReacher,
+        avoider: ObstacleAvoider,
+        fusion: Fusion,
+        n_ir: int,
+        ir_max_reading: float,
+        reach_every_steps: int,
+        max_wheel_speed_mps: float,
+    ) -> None:
+        self.reacher = reacher
+        self.avoider = avoider
+        self.fusion = fusion
+        self.n_ir = n_ir
+        self.ir_max_reading = ir_max_reading
+        self.reach_every_steps = reach_every_steps
+        self.max_wheel_speed_mps = max_wheel_speed_mps
+        self.reset()
+
+    def reset(self) -> None:
+        """Start an episode: the next call is a reach tick."""
+        self._steps = 0
+        self._c_p = STOP
+
+    def __call__(self, observation: npt.NDArray[Any]) -> npt.NDArray[np.float32]:
+        """The wheel speeds (v_l, v_r) [m/s] for one env step."""
+        obs = np.asarray(observation, dtype=np.float64)
+        if self._steps % self.reach_every_steps == 0:
+            u_p = SensoryInput(float(obs[self.n_ir]), float(obs[self.n_ir + 1]))
+            self._c_p = self.reacher.command(u_p)
+        self._steps += 1
+        c_o = self.avoider.command(obs[: self.n_ir] * self.ir_max_reading)
+        c = self.fusion.fuse(self._c_p, c_o).as_array()
+        c_star = self.max_wheel_speed_mps
+        return np.clip(c, -c_star, c_star).astype(np.float32)
+
+
+def _navigation_env(env: Any) -> NavigationEnv:
+    inner = getattr(env, "unwrapped", env)
+    if not isinstance(inner, NavigationEnv):
+        raise HybridNavError(f"env: must be a hybridnav environment, got {type(inner).__name__}")
+    return inner
+
+
+def hybrid_policy(env: Any, reacher: TargetReacher | None = None) -> HybridPolicy:
+    """The architecture ``env`` was composed with (its reacher, avoider and fusion) as a policy.
+
+    Args:
+        env: a :class:`NavigationEnv`, wrapped or not (``gymnasium.make`` wraps it).
+        reacher: replaces the config's target reacher (e.g. a trained EKM).
+
+    Raises:
+        HybridNavError: ``env`` is no hybridnav env, or its reacher is an EKM without a model.
+    """
+    nav = _navigation_env(env)
+    if reacher is None:
+        from hybridnav.experiment.tasks import check_reacher_model
+
+        check_reacher_model(nav.cfg)
+        reacher = nav.runtime.reacher
+    settings = nav.settings
+    return HybridPolicy(
+        reacher=reacher,
+        avoider=nav.runtime.avoider,
+        fusion=nav.runtime.fusion,
+        n_ir=nav.robot.n_ir,
+        ir_max_reading=nav.robot.ir_max_reading,
+        # a step longer than the reach period recomputes c_p at every step
+        reach_every_steps=max(settings.reach_period_ms // nav.step_ms, 1),
+        max_wheel_speed_mps=nav.robot.max_wheel_speed_mps,
+    )
+
+
+def ekm_policy(model: str | Path, env: Any, trial: int | None = None) -> HybridPolicy:
+    """The paper's controller with a trained EKM (an ``ekm.h5`` from ``hnav train``).
+
+    The EKM reaches for the checkpoint; the env's configured avoider and fusion (Braitenberg,
+    beta = 0.7 by default) complete Fig. 1.
+
+    Args:
+        model: the model file, or the name of a kept model (``hnav train name=...``).
+        env: the env it will drive (wrapped or not).
+        trial: which of the file's trials; None: the one with the lowest final E.
+
+    Raises:
+        HybridNavError: an unreadable model file, naming it.
+    """
+    from hybridnav.control.ekm import EKMReacher
+    from hybridnav.io.ekm_file import read_model
+    from hybridnav.io.models import default_models_dir, resolve_model
+
+    trained = read_model(resolve_model(model, default_models_dir())).trial_model(trial)
+    return hybrid_policy(env, reacher=EKMReacher.from_model(trained))
