@@ -9,9 +9,11 @@ group, and only the selected entry point is loaded.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import inspect
 from collections.abc import Callable, Mapping
 from importlib.metadata import entry_points
+from pathlib import Path
 from typing import Any, TypeVar
 
 from hybridnav.errors import HybridNavError, closest
@@ -130,3 +132,28 @@ avoiders = Registry(
 fusions = Registry("fusion", "hybridnav.fusions", ("hybridnav.control.fusion",))
 
 SLOTS: dict[str, Registry] = {r.slot: r for r in (sims, planners, reachers, avoiders, fusions)}
+
+CONF_GROUP = "hybridnav.conf"
+"""Entry-point group naming packages whose ``conf/`` folder joins the config search path."""
+
+
+def conf_dirs() -> dict[str, Path]:
+    """The ``conf/`` folders of third-party packages, by entry-point name, in search order.
+
+    A package declares ``example = "hnav_example_plugin"`` in the ``hybridnav.conf`` group;
+    its ``conf/`` folder (``conf/planner/NAME.yaml`` ...) is searched after hybridnav's own,
+    entry points in name order.  Only metadata and the package's location are read: the
+    package is not imported (a dotted name imports its parents).  An entry point whose
+    package or ``conf/`` folder is missing is left out.
+    """
+    found: dict[str, Path] = {}
+    for ep in sorted(entry_points(group=CONF_GROUP), key=lambda e: e.name):
+        try:
+            spec = importlib.util.find_spec(ep.module)
+        except (ImportError, ValueError):
+            continue
+        for location in (spec and spec.submodule_search_locations) or ():
+            folder = Path(location) / "conf"
+            if folder.is_dir():
+                found.setdefault(ep.name, folder)
+    return found

@@ -3,13 +3,22 @@
 Hydra reports a bad override over several lines with exit code 1.  We compose the config
 once with the first value of each sweep (cheap: no job runs) and turn what goes wrong into
 a :class:`~hybridnav.errors.HybridNavError` naming the override and the nearest valid key.
+
+It also puts third-party ``conf/`` folders (the ``hybridnav.conf`` entry points, see
+:func:`hybridnav.plugins.conf_dirs`) on Hydra's search path: :func:`use_plugin_confs`.
 """
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
 from typing import Any
 
+from hydra.core.config_search_path import ConfigSearchPath
+from hydra.plugins.search_path_plugin import SearchPathPlugin
+
 from hybridnav.errors import HybridNavError, closest
+from hybridnav.plugins import conf_dirs
 from hybridnav.resources import data_dir
 
 _PASS_THROUGH = {"-m", "--multirun"}
@@ -53,14 +62,58 @@ def _keys(cfg: Any, prefix: str = "") -> list[str]:
     return keys
 
 
+class PluginConfSearchPath(SearchPathPlugin):
+    """Appends the plugins' ``conf/`` folders to the search path of hybridnav's configs.
+
+    Only when the primary config folder is hybridnav's own, so other Hydra apps in the same
+    process are left alone.  Appended after it: on a clash the built-in option wins.
+    """
+
+    def manipulate_search_path(self, search_path: ConfigSearchPath) -> None:
+        """Append ``file://<package>/conf`` for each ``hybridnav.conf`` entry point."""
+        ours = data_dir("conf").resolve()
+        main = [e.path for e in search_path.get_path() if e.provider == "main"]
+        if not any(p and Path(p.removeprefix("file://")).resolve() == ours for p in main):
+            return
+        for name, folder in conf_dirs().items():
+            search_path.append(provider=f"hybridnav.conf:{name}", path=f"file://{folder}")
+
+
+def use_plugin_confs() -> None:
+    """Register :class:`PluginConfSearchPath` with Hydra (idempotent); call before composing."""
+    from hydra.core.plugins import Plugins
+
+    Plugins.instance().register(PluginConfSearchPath)
+
+
+def _warn_shadowed(probe: list[str]) -> None:
+    """One line on stderr when a selected option exists in several conf folders."""
+    folders = [("hybridnav", data_dir("conf")), *conf_dirs().items()]
+    if len(folders) == 1:
+        return
+    for override in probe:
+        key, _, value = override.partition("=")
+        rel = f"{key.lstrip('+')}/{value}.yaml"
+        holders = [name for name, folder in folders if (folder / rel).is_file()]
+        if "." not in key and len(holders) > 1:
+            used, *hidden = (h if h == "hybridnav" else f"plugin '{h}'" for h in holders)
+            print(
+                f"hnav: warning: {key.lstrip('+')}={value}: using the {rel} of {used}; "
+                f"the one of {', '.join(hidden)} is hidden (rename it)",
+                file=sys.stderr,
+            )
+
+
 def check_overrides(verb: str, args: list[str]) -> None:
     """Compose ``verb``'s config with ``args``; raise HybridNavError on the first bad one."""
     from hydra import compose, initialize_config_dir
     from hydra.errors import ConfigCompositionException, HydraException, MissingConfigException
 
+    use_plugin_confs()
     probe = _probe(args)
     if probe is None:
         return
+    _warn_shadowed(probe)
     with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
         try:
             compose(verb, overrides=probe)

@@ -121,8 +121,10 @@ def compose_config(*overrides: str) -> DictConfig:
     """The ``hnav run`` config composed from the shipped ``conf/`` with ``overrides``."""
     from hydra import compose, initialize_config_dir
 
+    from hybridnav.experiment.overrides import use_plugin_confs
     from hybridnav.resources import data_dir
 
+    use_plugin_confs()
     with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
         return compose("run", overrides=list(overrides))
 

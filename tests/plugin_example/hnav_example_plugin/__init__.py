@@ -1,0 +1,1 @@
+"""An example hybridnav plugin: ``planner=doorways`` and ``reacher=proportional``."""
