@@ -9,6 +9,9 @@ defaults:
   - avoider: braitenberg
   - fusion: weighted
   - _self_
+  # -m sweeps run their jobs in parallel processes (hydra.launcher.n_jobs at once; default -1:
+  # one per core); hydra/launcher=basic runs them one by one, submitit_slurm on a Slurm cluster
+  - override hydra/launcher: joblib
 
 world: three_rooms        # a name from worlds/ (see `hnav worlds list`) or a path to a world file
 seed: 0
@@ -16,6 +19,7 @@ task_name: ???
 
 paths:
   output_dir: ${hydra:runtime.output_dir}
+  models_dir: ${oc.env:HNAV_MODELS_DIR,models}   # named models: hnav train name=NAME, then model=NAME
 
 hydra:
   job:

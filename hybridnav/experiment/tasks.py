@@ -16,8 +16,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from hybridnav.errors import EXIT_UNREACHABLE, HybridNavError, user_errors
+from hybridnav.errors import EXIT_UNREACHABLE, HybridNavError
 from hybridnav.experiment.build import build_experiment, seed_generators
+from hybridnav.experiment.sweeps import in_sweep, job_errors
 from hybridnav.runtime.scheduler import UNREACHABLE
 
 if TYPE_CHECKING:
@@ -121,7 +122,7 @@ def run_job(cfg: DictConfig) -> None:
 
     An unreachable goal exits with code 3 (after writing its files) outside a sweep.
     """
-    with user_errors():
+    with job_errors(cfg):
         written = run(cfg)
     print(f"wrote {written.trajectory}")
     print(f"wrote {written.metrics}")
@@ -130,10 +131,7 @@ def run_job(cfg: DictConfig) -> None:
 
 
 def _in_sweep() -> bool:
-    from hydra.core.hydra_config import HydraConfig
-    from hydra.types import RunMode
-
-    return HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN
+    return in_sweep()
 
 
 def plan(cfg: DictConfig) -> PlanOutput:
@@ -179,7 +177,7 @@ class PlanOutput:
 
 def plan_job(cfg: DictConfig) -> None:
     """``hnav plan`` under Hydra: print the checkpoints, draw them if asked; exit 3 if none."""
-    with user_errors():
+    with job_errors(cfg):
         out = plan(cfg)
         name = cfg.planner.name
         if not out.reachable:
@@ -208,7 +206,7 @@ def train_job(cfg: DictConfig) -> None:
     """``hnav train`` under Hydra."""
     from hybridnav.experiment.ekm_tasks import train
 
-    with user_errors():
+    with job_errors(cfg):
         path = train(cfg)
     print(f"wrote {path}")
 
@@ -217,7 +215,7 @@ def eval_job(cfg: DictConfig) -> None:
     """``hnav eval`` under Hydra."""
     from hybridnav.experiment.ekm_tasks import evaluate_model
 
-    with user_errors():
+    with job_errors(cfg):
         path = evaluate_model(cfg)
     print(f"wrote {path}")
 
