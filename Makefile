@@ -7,8 +7,8 @@ BIN := $(VENV)/bin
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-10s %s\n", $$1, $$2}'
 
-demo:  ## plain install, then drive the Khepera through the three rooms (writes results/run/...)
-	python3 -m venv .venv && .venv/bin/pip install . && .venv/bin/hnav run world=three_rooms
+demo:  ## plain install, then reproduce the paper's Section 3 (writes results/paper/)
+	python3 -m venv .venv && .venv/bin/pip install . && .venv/bin/hnav reproduce
 
 test:  ## editable install with the dev extra, then the whole test suite but the slow marks
 	python3 -m venv .venv && .venv/bin/pip install -e ".[dev,bullet]" && .venv/bin/pytest -m "not slow"
@@ -28,5 +28,6 @@ format:  ## apply ruff's fixes and formatting
 bench:  ## print the speed figures as JSON lines
 	$(BIN)/python benchmarks/bench_kinematic.py && $(BIN)/python benchmarks/bench_cli.py
 
-clean:  ## remove the venv, caches and results
-	rm -rf $(VENV) results .pytest_cache .ruff_cache build dist
+clean:  ## remove the venv, caches and results (but the committed results/paper/)
+	rm -rf $(VENV) .pytest_cache .ruff_cache build dist
+	find results -mindepth 1 -maxdepth 1 ! -name paper -exec rm -rf {} + 2>/dev/null || true

@@ -163,19 +163,111 @@ def robustness(
         typer.echo(f"wrote {path}")
 
 
+@app.command(context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
+def reproduce(ctx: typer.Context) -> None:
+    """Reproduce the paper's Section 3: train both mappings, run Figs. 7-9, write a report.
+
+    Writes results/paper/REPORT.md, metrics.json and Figs. 4-9 (PNG and PDF). Extra arguments
+    are overrides of conf/reproduce.yaml, e.g. seed=1 scale=smoke out_dir=results/smoke
+    sim=pybullet robustness_seeds=0.
+    """
+    import time
+
+    started = time.perf_counter()
+    with user_errors():
+        from hydra import compose, initialize_config_dir
+
+        from hybridnav.experiment.overrides import check_overrides
+        from hybridnav.experiment.reproduce import reproduce as reproduce_paper
+
+        args = list(ctx.args)
+        check_overrides("reproduce", args)
+        with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
+            cfg = compose("reproduce", overrides=args)
+        written = reproduce_paper(cfg, started)
+    report = next(p for p in written if p.name == "REPORT.md")
+    typer.echo(f"wrote {len(written)} files into {report.parent}; the report: {report}")
+
+
+@app.command()
+def models(
+    models_dir: Annotated[
+        Path | None,
+        typer.Option("--dir", help="The models folder; default $HNAV_MODELS_DIR, else ./models."),
+    ] = None,
+) -> None:
+    """List the models kept by hnav train name=NAME, with their key figures and provenance."""
+    with user_errors():
+        from hybridnav.io.models import default_models_dir, list_models
+
+        where = models_dir or default_models_dir()
+        entries = list_models(where)
+    if not entries:
+        typer.echo(f"no models in {where}/ yet: hnav train name=NAME keeps one there")
+        return
+    typer.echo(
+        f"{'name':16s} {'mapping':8s} {'E [mm]':>7s} {'P(5mm)':>6s} {'T(25mm)':>7s} "
+        f"{'trials x steps':>15s} {'sim':10s} {'seed':>4s} {'commit':9s} created"
+    )
+    for e in entries:
+        m = e.metrics
+        error = "-" if m.get("E_m") is None else f"{1000 * m['E_m']:.2f}"
+        p5 = "-" if m.get("P_5mm") is None else f"{m['P_5mm']:.3f}"
+        t25 = "-" if m.get("T_25mm") is None else f"{m['T_25mm']:.2f}"
+        typer.echo(
+            f"{e.name:16s} {e.mapping:8s} {error:>7s} {p5:>6s} {t25:>7s} "
+            f"{f'{e.n_trials} x {e.training_steps:,}':>15s} {m.get('sim', '-'):10s} "
+            f"{'-' if e.seed is None else e.seed:>4} {e.git_commit[:8]:9s} {e.created_utc}"
+        )
+    typer.echo(f"({len(entries)} model(s) in {where}/; use one with model=NAME)")
+
+
+@app.command()
+def report(
+    sweep_dir: Annotated[
+        Path, typer.Argument(help="A sweep folder of hnav train/eval/run -m (.../multirun/<time>).")
+    ],
+    metric: Annotated[
+        str | None,
+        typer.Option(help="Metric to plot; default: E_mm (train, eval) or duration_s (run)."),
+    ] = None,
+    param: Annotated[
+        str | None,
+        typer.Option(help="Swept parameter for the x axis; default: the first one but seed."),
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help="Folder for the report; default: SWEEP_DIR.")
+    ] = None,
+) -> None:
+    """Tabulate a sweep (Markdown, CSV): every job, means and stds over seeds; plot a metric."""
+    with user_errors():
+        from hybridnav.experiment.sweep_report import groups_markdown, write_report
+
+        result, written = write_report(sweep_dir, out, metric=metric, param=param)
+    typer.echo(groups_markdown(result))
+    if not any(p.suffix == ".png" for p in written):
+        typer.echo("no plot: no job of the sweep finished")
+    for path in written:
+        typer.echo(f"wrote {path}")
+
+
 def _forward(verb: str, args: list[str]) -> None:
     import hydra
 
     from hybridnav.experiment import tasks
-    from hybridnav.experiment.overrides import check_overrides
+    from hybridnav.experiment.overrides import check_overrides, use_plugin_confs
 
+    use_plugin_confs()  # the hybridnav.conf entry points' conf/ folders join the search path
     with user_errors():
         check_overrides(verb, args)
+
+    from hybridnav.experiment.sweeps import supervise
 
     main = hydra.main(version_base="1.3", config_path=str(data_dir("conf")), config_name=verb)
     saved, sys.argv = sys.argv, [f"hnav {verb}", *args]  # hydra reads sys.argv (hydra#1964)
     try:
-        main(tasks.JOBS[verb])()
+        with supervise():  # a sweep: progress, every job's failure, one summary, exit 2 or 1
+            main(tasks.JOBS[verb])()
     finally:
         sys.argv = saved
 

@@ -19,10 +19,9 @@ runner = CliRunner()
 def test_help_lists_only_working_verbs() -> None:
     result = runner.invoke(app, ["--help"])
     assert result.exit_code == 0
-    for verb in ("run", "worlds", "train", "eval", "figures", "plan", "replay", "robustness"):
-        assert verb in result.output
-    for missing in ("reproduce",):
-        assert f" {missing} " not in result.output
+    verbs = ("run", "worlds", "train", "eval", "figures", "plan", "replay", "robustness")
+    for verb in (*verbs, "reproduce", "models", "report"):
+        assert f" {verb} " in result.output
 
 
 def test_import_cli_stays_light() -> None:

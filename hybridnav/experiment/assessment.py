@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -193,7 +193,16 @@ def evaluate(
 ) -> Evaluation:
     """Test each trial's map on its trial's test targets, and the oracles on the same ones."""
     args = [(m, arena, protocol, seed, r) for r, m in enumerate(models)]
-    return evaluation_of(parallel_map(evaluate_trial, args, protocol.n_workers()), models)
+    return evaluation_of(
+        parallel_map(evaluate_trial, args, protocol.n_workers(), tested(len(args))), models
+    )
+
+
+def tested(n_trials: int) -> Callable[[int], None]:
+    """Progress of a test of ``n_trials`` trials (each with both oracles)."""
+    from hybridnav.progress import counter
+
+    return counter("tested trials", n_trials)
 
 
 def evaluation_of(

@@ -37,6 +37,7 @@ from hybridnav.experiment.assessment import (
     ReachingMetrics,
     TargetOutcomes,
     evaluation_of,
+    tested,
     trial_test_inputs,
 )
 from hybridnav.experiment.protocol import (
@@ -277,6 +278,8 @@ class _Tracker:
 # -- trials ----------------------------------------------------------------------------------
 
 ProgressFn = Callable[[str], None]
+REPORT_EVERY_STEPS = 100
+"""How often a trial on a backend reports its steps (about a second of pybullet)."""
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -301,8 +304,16 @@ class BackendTrialJob:
     final_evaluation: bool = True
 
 
-def run_backend_trial(job: BackendTrialJob, progress: ProgressFn | None = None) -> TrialOutcome:
-    """Train one trial on the backend, testing (on a fresh backend) at every test step."""
+def run_backend_trial(
+    job: BackendTrialJob,
+    progress: ProgressFn | None = None,
+    on_steps: Callable[[int], None] | None = None,
+) -> TrialOutcome:
+    """Train one trial on the backend, testing (on a fresh backend) at every test step.
+
+    ``progress`` gets a line per test (and warnings); ``on_steps(steps_done)`` is called
+    every ``REPORT_EVERY_STEPS`` steps.
+    """
     streams = TrialStreams.of(job.seed, job.trial)
     protocol, where = job.protocol, job.where
     if job.init_model is not None:
@@ -328,7 +339,10 @@ def run_backend_trial(job: BackendTrialJob, progress: ProgressFn | None = None) 
         for step in protocol.test_steps():
             t0 = time.perf_counter()
             since, touched = trainer.steps_done, trainer.contact_steps
-            trainer.train_until(step)
+            while trainer.steps_done < step:
+                trainer.train_until(min(step, trainer.steps_done + REPORT_EVERY_STEPS))
+                if on_steps is not None:
+                    on_steps(trainer.steps_done)
             t1 = time.perf_counter()
             if step > since and trainer.contact_steps - touched > PINNED_FRACTION * (step - since):
                 share = (trainer.contact_steps - touched) / (step - since)
@@ -367,13 +381,22 @@ def run_backend_trial(job: BackendTrialJob, progress: ProgressFn | None = None) 
     )
 
 
-def _run_backend_trial_printing(job: BackendTrialJob) -> TrialOutcome:
-    return run_backend_trial(job, lambda line: print(line, flush=True))
+def _run_backend_trial_reporting(job: BackendTrialJob) -> TrialOutcome:
+    from hybridnav.progress import report
+
+    key, total = f"{job.settings.mapping} trial {job.trial}", job.protocol.train_steps
+    done = [0]
+
+    def steps(n: int) -> None:
+        done[0] = n
+        report(key, n, total)
+
+    return run_backend_trial(job, lambda line: report(key, done[0], total, line), steps)
 
 
 def run_backend_trials(jobs: list[BackendTrialJob], workers: int) -> list[TrialOutcome]:
     """Run trials on their backends, in parallel processes when ``workers`` > 1."""
-    return parallel_map(_run_backend_trial_printing, jobs, workers)
+    return parallel_map(_run_backend_trial_reporting, jobs, workers)
 
 
 def _evaluate_backend_trial(
@@ -395,4 +418,5 @@ def evaluate_on_backend(
 ) -> Evaluation:
     """Each trial's map and the oracles, tested on the backend (what ``evaluate`` does)."""
     args = [(m, where, protocol, seed, r) for r, m in enumerate(models)]
-    return evaluation_of(parallel_map(_evaluate_backend_trial, args, protocol.n_workers()), models)
+    done = parallel_map(_evaluate_backend_trial, args, protocol.n_workers(), tested(len(args)))
+    return evaluation_of(done, models)

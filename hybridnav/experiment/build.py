@@ -7,12 +7,14 @@ build works without Hydra.
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from hybridnav.errors import HybridNavError, reject_unknown_keys
+from hybridnav.io.models import resolve_model
 from hybridnav.plugins import SLOTS
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.runtime.scheduler import Runtime, RuntimeSettings
@@ -34,8 +36,20 @@ def node(cfg: DictConfig, key: str) -> dict[str, Any]:
 
 
 def build_slot(cfg: DictConfig, slot: str) -> Any:
-    """Build the plugin chosen for ``slot`` (``sim``, ``planner``, ``reacher``, ...)."""
-    return SLOTS[slot].create(node(cfg, slot), where=slot)
+    """Build the plugin chosen for ``slot`` (``sim``, ``planner``, ``reacher``, ...).
+
+    A reacher's ``model`` may be a path or the name of a kept model (``hnav train name=``).
+    """
+    params = node(cfg, slot)
+    if slot == "reacher" and params.get("model"):
+        params["model"] = str(resolve_model(params["model"], models_dir(cfg)))
+    return SLOTS[slot].create(params, where=slot)
+
+
+def models_dir(cfg: DictConfig) -> Path:
+    """Where named models are kept (``paths.models_dir``; ``models`` if unset)."""
+    value = OmegaConf.select(cfg, "paths.models_dir", default=None)
+    return Path(str(value or "models"))
 
 
 def build_robot(cfg: DictConfig) -> RobotSpec:

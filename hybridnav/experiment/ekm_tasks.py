@@ -33,10 +33,13 @@ from hybridnav.experiment.build import (
     build_slot,
     build_world,
     check_seed,
+    models_dir,
     node,
 )
 from hybridnav.experiment.protocol import Arena, ProtocolSettings
 from hybridnav.experiment.trials import TrialJob, TrialOutcome, run_trials
+from hybridnav.io.models import check_name, check_name_free, keep_model, resolve_model
+from hybridnav.progress import progress_display
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.world.model import World
 
@@ -106,7 +109,8 @@ def _fingerprint(cfg: DictConfig) -> str:
     text = "\n".join(line for line in text.splitlines() if not line.strip().startswith("workers:"))
     init = cfg.get("init_model")
     if init:
-        text += f"\ninit_model sha256 {hashlib.sha256(Path(str(init)).read_bytes()).hexdigest()}"
+        digest = hashlib.sha256(resolve_model(init, models_dir(cfg)).read_bytes()).hexdigest()
+        text += f"\ninit_model sha256 {digest}"
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -122,9 +126,30 @@ def train(cfg: DictConfig) -> Path:
     settings = build_ekm_settings(cfg)
     init_model: EkmModel | None = None
     if cfg.get("init_model"):
-        init_model = read_model(str(cfg.init_model)).trial_model(cfg.reacher.get("trial"))
+        init_path = resolve_model(cfg.init_model, models_dir(cfg), "init_model")
+        init_model = read_model(init_path).trial_model(cfg.reacher.get("trial"))
         settings = init_model.settings
+    name = cfg.get("name")
+    if name is not None:
+        check_name_free(check_name(name), models_dir(cfg))
     out = output_dir(cfg)
+    path = _train_trials(cfg, where, arena, protocol, settings, init_model, seed, out)
+    if name is not None:
+        kept = keep_model(out, name, models_dir(cfg))
+        print(f"kept the model as {name!r}: {kept} (use model={name})")
+    return path
+
+
+def _train_trials(
+    cfg: DictConfig,
+    where: BackendArena | None,
+    arena: Arena,
+    protocol: ProtocolSettings,
+    settings: EkmSettings,
+    init_model: EkmModel | None,
+    seed: int,
+    out: Path,
+) -> Path:
     if where is not None:
         return _train_on_backend(cfg, where, protocol, settings, init_model, seed, out)
     resume_dir = Path(str(cfg.resume)) if cfg.get("resume") else None
@@ -160,7 +185,8 @@ def train(cfg: DictConfig) -> Path:
         f"on {protocol.n_workers()} process(es)",
         flush=True,
     )
-    outcomes = run_trials(jobs, protocol.n_workers())
+    with progress_display("training"):
+        outcomes = run_trials(jobs, protocol.n_workers())
     path = _write_training(
         cfg, out, outcomes, protocol, settings, seed, time.perf_counter() - start
     )
@@ -204,7 +230,8 @@ def _train_on_backend(
             "robot pushing a wall can stay pinned there (world=open_field_large avoids it)",
             flush=True,
         )
-    outcomes = run_backend_trials(jobs, protocol.n_workers())
+    with progress_display("training"):
+        outcomes = run_backend_trials(jobs, protocol.n_workers())
     return _write_training(
         cfg, out, outcomes, protocol, settings, seed, time.perf_counter() - start
     )
@@ -257,12 +284,18 @@ def evaluate_model(cfg: DictConfig) -> Path:
 
     seed = check_seed(cfg.seed)
     protocol = build_protocol(cfg)
-    model_file = read_model(str(cfg.model))
+    model_file = read_model(resolve_model(cfg.model, models_dir(cfg)))
     where = backend_arena(cfg)
-    if where is None:
-        evaluation = evaluate(model_file.models, build_arena(cfg), protocol, seed)
-    else:
-        evaluation = evaluate_on_backend(list(model_file.models), where, protocol, seed)
+    print(
+        f"testing {len(model_file.models)} trial(s) of {model_file.path} on "
+        f"{protocol.test_targets} targets each, and the oracles",
+        flush=True,
+    )
+    with progress_display("testing"):
+        if where is None:
+            evaluation = evaluate(model_file.models, build_arena(cfg), protocol, seed)
+        else:
+            evaluation = evaluate_on_backend(list(model_file.models), where, protocol, seed)
     prov = provenance(OmegaConf.to_yaml(cfg, resolve=True), seed)
     path = output_dir(cfg) / "metrics.json"
     sim = str(node(cfg, "sim")["name"])

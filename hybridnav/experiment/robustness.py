@@ -25,6 +25,7 @@ from hybridnav.errors import HybridNavError, check_number
 from hybridnav.experiment.build import build_experiment, seed_generators
 from hybridnav.experiment.protocol import parallel_map
 from hybridnav.experiment.run_metrics import run_metrics
+from hybridnav.progress import counter, progress_display
 from hybridnav.world.geometry import clearance, solid_geometry
 from hybridnav.world.model import CircularPath, World
 
@@ -247,7 +248,8 @@ def run_sweep(
     rows: list[dict[str, Any]] = []
     for name in configs:
         part = [j for j in jobs if j.scenario == name]
-        done = parallel_map(run_one, part, workers)
+        with progress_display("robustness"):
+            done = parallel_map(run_one, part, workers, counter(name, len(part)))
         rows.extend(done)
         reached = sum(r["outcome"] == "reached" for r in done)
         print(f"{name}: {reached}/{len(done)} reached", flush=True)

@@ -100,10 +100,12 @@ def train_until(
     arena: Arena,
     protocol: ProtocolSettings,
     trace: FloatArray | None = None,
+    on_chunk: Callable[[int], None] | None = None,
 ) -> None:
     """Train in place up to ``until_step`` (chunks of ``protocol.chunk_steps``).
 
-    ``trace``, if given, gets one row per step (pose at the tick and c_p), indexed by step.
+    ``trace``, if given, gets one row per step (pose at the tick and c_p), indexed by step;
+    ``on_chunk(steps_done)`` is called after each chunk.
     """
     from hybridnav.experiment import _trial_kernel as kernel
 
@@ -152,6 +154,8 @@ def train_until(
             done += ran
         trial.steps_done += n
         model.updates = int(trial.kernel_state[kernel.S_UPDATES])
+        if on_chunk is not None:
+            on_chunk(trial.steps_done)
 
 
 def _topped_up(pending: FloatArray, rng: np.random.Generator, need: int) -> FloatArray:
@@ -159,9 +163,6 @@ def _topped_up(pending: FloatArray, rng: np.random.Generator, need: int) -> Floa
     if len(pending) >= need:
         return pending
     return np.concatenate([pending, rng.standard_normal((need - len(pending), 2))])
-
-
-ProgressFn = Callable[[str], None]
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -209,11 +210,15 @@ class TrialOutcome:
     final: tuple[TargetOutcomes, TargetOutcomes, TargetOutcomes] | None = None
 
 
-def run_trial(job: TrialJob, progress: ProgressFn | None = None) -> TrialOutcome:
-    """Train one trial, testing at every test step and checkpointing after each test."""
+def run_trial(job: TrialJob, progress: bool = False) -> TrialOutcome:
+    """Train one trial, testing at every test step and checkpointing after each test.
+
+    ``progress``: report the steps done and each test's E (:func:`hybridnav.progress.report`).
+    """
     import time
 
     from hybridnav.io.ekm_file import read_checkpoint, write_checkpoint
+    from hybridnav.progress import counter, report
 
     streams = TrialStreams.of(job.seed, job.trial)
     protocol = job.protocol
@@ -225,11 +230,13 @@ def run_trial(job: TrialJob, progress: ProgressFn | None = None) -> TrialOutcome
     targets = training_targets(streams, protocol)
     train_s = test_s = 0.0
     last_test = None
+    key, total = f"{job.settings.mapping} trial {job.trial}", protocol.train_steps
+    chunk = counter(key, total) if progress else None
     for step in protocol.test_steps():
         if step < state.steps_done or (step in state.curve_steps):
             continue
         t0 = time.perf_counter()
-        train_until(state, step, targets, job.arena, protocol)
+        train_until(state, step, targets, job.arena, protocol, on_chunk=chunk)
         t1 = time.perf_counter()
         last_test = run_test(state.model, job.arena, protocol, streams)
         metrics = ReachingMetrics.of([last_test])
@@ -237,10 +244,13 @@ def run_trial(job: TrialJob, progress: ProgressFn | None = None) -> TrialOutcome
         train_s += t1 - t0
         state.curve_steps.append(step)
         state.curve.append(metrics)
-        if progress is not None:
-            progress(
-                f"{job.settings.mapping} trial {job.trial}: step {step:>7d}/{protocol.train_steps}"
-                f"  E = {1000 * metrics.mean_positioning_error_m:.2f} mm"
+        if progress:
+            report(
+                key,
+                step,
+                total,
+                f"{key}: step {step:>7d}/{total}  E = "
+                f"{1000 * metrics.mean_positioning_error_m:.2f} mm",
             )
         if job.checkpoint:
             write_checkpoint(job.checkpoint, state, job.fingerprint)
@@ -264,12 +274,8 @@ def run_trial(job: TrialJob, progress: ProgressFn | None = None) -> TrialOutcome
     )
 
 
-def _print_progress(line: str) -> None:
-    print(line, flush=True)
-
-
-def _run_trial_printing(job: TrialJob) -> TrialOutcome:
-    return run_trial(job, _print_progress)
+def _run_trial_reporting(job: TrialJob) -> TrialOutcome:
+    return run_trial(job, progress=True)
 
 
 def _run_trial_quietly(job: TrialJob) -> TrialOutcome:
@@ -279,9 +285,9 @@ def _run_trial_quietly(job: TrialJob) -> TrialOutcome:
 def run_trials(jobs: Sequence[TrialJob], workers: int, progress: bool = True) -> list[TrialOutcome]:
     """Run trials, in parallel processes when ``workers`` > 1, in the order given.
 
-    ``progress`` prints a line per test from wherever the trial runs.
+    ``progress`` reports steps and a line per test from wherever the trial runs.
     """
-    return parallel_map(_run_trial_printing if progress else _run_trial_quietly, jobs, workers)
+    return parallel_map(_run_trial_reporting if progress else _run_trial_quietly, jobs, workers)
 
 
 def train_in_runtime(

@@ -1,0 +1,128 @@
+"""``hnav reproduce`` at a tiny scale: every figure and the report, from the parts' own files."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from cli_helpers import hnav
+
+from hybridnav.errors import HybridNavError
+from hybridnav.experiment.reproduce import (
+    PAPER_FIGURES,
+    comparison_rows,
+    stable_step,
+)
+
+FIGURES = (
+    "fig4_positioning_error",
+    "fig5_reaching",
+    "fig6_self_organisation",
+    "fig7_static_obstacle",
+    "fig8_moving_obstacle",
+    "fig9_changed_environment",
+)
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
+    cwd = tmp_path_factory.mktemp("reproduce")
+    done = hnav("reproduce", "scale=smoke", "robustness_seeds=1", cwd=cwd)
+    assert done.returncode == 0, done.stderr
+    return cwd / "results" / "paper", done.stdout
+
+
+def test_reproduce_writes_every_figure_the_report_and_metrics(reproduced) -> None:
+    out, stdout = reproduced
+    for stem in FIGURES:
+        for suffix in (".png", ".pdf"):
+            assert (out / f"{stem}{suffix}").stat().st_size > 5000, stem
+    assert stdout.rstrip().endswith("the report: results/paper/REPORT.md")
+    for stage in ("[1/4]", "[2/4]", "[3/4]", "[4/4]"):
+        assert stage in stdout
+
+
+def test_the_report_shows_what_the_parts_measured(reproduced) -> None:
+    out, _ = reproduced
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["schema"] == "hybridnav.reproduction"
+    assert (doc["scale"], doc["seed"]) == ("smoke", 0)
+    assert all(doc[key] for key in ("git_commit", "hybridnav_version", "config_yaml"))
+    assert "numpy" in doc["versions"]
+    indirect = json.loads((out / "train" / "indirect" / "metrics.json").read_text())
+    assert doc["reaching"]["indirect"]["E_mm"] == pytest.approx(
+        1000 * indirect["mean_positioning_error_m"]
+    )
+    assert doc["reaching"]["direct"]["max_d_m"] > 0
+    report = (out / "REPORT.md").read_text()
+    assert f"**{doc['reaching']['indirect']['E_mm']:.2f} mm**" in report
+    assert "| E, indirect | 3 mm |" in report
+    assert "| E, direct | 8 mm |" in report
+    for scenario, metrics in doc["scenarios"].items():
+        run = json.loads((out / "runs" / scenario / "metrics.json").read_text())
+        assert metrics["outcome"] == run["outcome"]
+        assert f"[{scenario}]({scenario}.png)" in report
+    # the scenarios ran the indirect map this reproduction trained
+    run_cfg = json.loads((out / "runs" / "fig7_static_obstacle" / "metrics.json").read_text())
+    assert "model: results/paper/train/indirect/ekm.h5" in run_cfg["provenance"]["config_yaml"]
+    assert len(doc["robustness"]) == 2 * len(doc["scenarios"])  # nominal and randomised
+    assert "scale: smoke" in report
+    assert "## What made this" in report
+
+
+def test_a_bad_override_is_one_line_and_writes_nothing(tmp_path: Path) -> None:
+    done = hnav("reproduce", "scale=huge", cwd=tmp_path)
+    assert done.returncode == 2
+    assert done.stderr.strip() == (
+        "hnav: error: scale: must be one of paper, smoke (conf/protocol), got 'huge'"
+    )
+    assert not (tmp_path / "results").exists()
+    typo = hnav("reproduce", "seeds=1", cwd=tmp_path)
+    assert typo.returncode == 2
+    (line,) = typo.stderr.splitlines()
+    assert line.startswith("hnav: error: override seeds")
+
+
+def test_stable_step_is_the_first_test_after_which_e_stays_near_its_end() -> None:
+    steps = np.array([0, 10, 20, 30, 40])
+    error = np.array([[9.0, 3.0, 1.2, 1.0, 1.0], [9.0, 1.0, 2.0, 1.1, 1.0]])
+    # the mean over trials is 9, 2, 1.6, 1.05, 1.0: 1.6 is outside 1.5 x the final 1.0
+    assert stable_step(steps, error) == 30
+    error[1, 2] = 1.0  # a mean of 1.1 at step 20: inside
+    assert stable_step(steps, error) == 20
+    error[0, 3] = 2.0  # a late excursion outside the band moves it on
+    assert stable_step(steps, error) == 40
+
+
+def test_comparison_verdicts_follow_the_paper_direction() -> None:
+    reaching = {
+        "indirect": {"E_mm": 2.0, "P_5mm": 0.95, "P_25mm": 1.0, "T_25mm": 9.5, "max_d_m": 0.15},
+        "direct": {"E_mm": 9.0, "P_5mm": 0.8, "T_25mm": 14.0, "max_d_m": 0.1},
+    }
+    rows = {(r["index"], r["mapping"]): r for r in comparison_rows(reaching)}
+    assert len(rows) == len(PAPER_FIGURES)
+    assert rows[("E", "indirect")]["verdict"] == "as good or better"
+    assert rows[("E", "direct")]["verdict"] == "not reached"
+    assert rows[("T(25 mm)", "indirect")]["verdict"] == "not reached"
+    assert rows[("T(25 mm)", "direct")]["verdict"] == "as good or better"
+    assert rows[("largest d_i", "indirect")]["verdict"] is None
+    assert rows[("E stabilises at", "direct")]["measured"] is None
+
+
+def test_settings_name_the_bad_key() -> None:
+    from omegaconf import OmegaConf
+
+    from hybridnav.experiment.reproduce import Settings
+
+    base = OmegaConf.load(Path(__file__).parents[2] / "conf" / "reproduce.yaml")
+    assert Settings.of(base).mappings == {"indirect": "ekm", "direct": "ekm_direct"}
+    one = OmegaConf.merge(base, {})
+    one.mappings = {"indirect": "ekm"}
+    with pytest.raises(HybridNavError, match=r"^mappings: must name a reacher"):
+        Settings.of(one)
+    with pytest.raises(HybridNavError, match=r"^robustness_seeds: must be an integer"):
+        Settings.of(OmegaConf.merge(base, {"robustness_seeds": 1.5}))
+    with pytest.raises(HybridNavError, match=r"^scenarios: give at least one"):
+        Settings.of(OmegaConf.merge(base, {"scenarios": []}))
