@@ -140,6 +140,7 @@ def prepare_job(cfg: DictConfig) -> None:
 
     * ``protocol.workers=0`` (one process per core) becomes ``cores // jobs at once``, so
       ``n_jobs`` training jobs do not each start a process per core.
+    * Its progress is plain lines (``HNAV_PLAIN``): the parent's bar counts the jobs.
     * A joblib (loky) worker's default multiprocessing start method is ``"loky"``, which
       the spawned grandchildren of the trial pool cannot resolve: they die and the pool
       breaks.  Reset it to ``"spawn"``, which the trial pool uses anyway.
@@ -148,6 +149,8 @@ def prepare_job(cfg: DictConfig) -> None:
 
     if not in_sweep():
         return
+    # jobs running side by side share the terminal: the parent draws the only bar
+    os.environ["HNAV_PLAIN"] = "1"
     method = multiprocessing.get_start_method(allow_none=True)
     if method is not None and method not in multiprocessing.get_all_start_methods():
         multiprocessing.set_start_method("spawn", force=True)
