@@ -42,6 +42,30 @@ def compose_cfg(tmp_path: Path) -> Callable[..., object]:
     return _compose
 
 
+# A CI-sized training run: one 20k-step trial, its schedules annealed over 16k steps.
+CI_TRAINING = (
+    "protocol=smoke",
+    "protocol.n_trials=1",
+    "protocol.train_steps=20000",
+    "protocol.test_interval_steps=20000",
+    "protocol.test_targets=10",
+    "reacher.anneal_steps=16000",
+)
+
+
+@pytest.fixture(scope="session")
+def ci_model(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """An indirect EKM trained at CI size with the §3.1 protocol (about 1 s), shared."""
+    from hydra import compose, initialize_config_dir
+
+    from hybridnav.experiment.ekm_tasks import train
+
+    out = tmp_path_factory.mktemp("ci_model")
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose("train", overrides=[*CI_TRAINING, f"paths.output_dir={out}"])
+    return train(cfg)
+
+
 @pytest.fixture
 def sealed_world(tmp_path: Path) -> Path:
     """The three rooms with every doorway closed: no plan can reach the goal."""

@@ -23,29 +23,6 @@ THREE_ROOMS = "hybridnav/ThreeRooms-v0"
 N_IR = 8
 C_STAR = 0.16  # conf/robot/khepera.yaml
 
-# A CI-sized training run, as tests/experiment/test_navigation.py trains one (about 1 s).
-CI_TRAINING = (
-    "protocol=smoke",
-    "protocol.n_trials=1",
-    "protocol.train_steps=20000",
-    "protocol.test_interval_steps=20000",
-    "protocol.test_targets=10",
-    "reacher.anneal_steps=16000",
-)
-
-
-@pytest.fixture(scope="module")
-def ci_model(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """An indirect EKM trained at CI size with the §3.1 protocol."""
-    from hydra import compose, initialize_config_dir
-
-    from hybridnav.experiment.ekm_tasks import train
-
-    out = tmp_path_factory.mktemp("ci_model")
-    with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
-        cfg = compose("train", overrides=[*CI_TRAINING, f"paths.output_dir={out}"])
-    return train(cfg)
-
 
 def run_episode(
     env: gym.Env[Any, Any], policy: Callable[[np.ndarray], np.ndarray], seed: int

@@ -21,29 +21,6 @@ SCENARIOS = sorted(p.stem for p in data_dir("conf").joinpath("experiment").glob(
 PAPER = ("plain_three_rooms", "fig7_static_obstacle", "fig8_moving_obstacle",
          "fig9_changed_environment")  # fmt: skip
 
-# A CI-sized training run: one 20k-step trial, its schedules annealed over 16k steps.
-CI_TRAINING = (
-    "protocol=smoke",
-    "protocol.n_trials=1",
-    "protocol.train_steps=20000",
-    "protocol.test_interval_steps=20000",
-    "protocol.test_targets=10",
-    "reacher.anneal_steps=16000",
-)
-
-
-@pytest.fixture(scope="module")
-def ci_model(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """An indirect EKM trained at CI size with the §3.1 protocol."""
-    from hydra import compose, initialize_config_dir
-
-    from hybridnav.experiment.ekm_tasks import train
-
-    out = tmp_path_factory.mktemp("ci_model")
-    with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
-        cfg = compose("train", overrides=[*CI_TRAINING, f"paths.output_dir={out}"])
-    return train(cfg)
-
 
 def crossing_y(pose: np.ndarray, x_wall: float) -> float:
     """Where the path last crosses the vertical line x = ``x_wall`` (it must cross)."""
