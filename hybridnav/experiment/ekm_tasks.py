@@ -150,6 +150,7 @@ def _train_trials(
     seed: int,
     out: Path,
 ) -> Path:
+    """The trials in the compiled loops (checkpointed, resumable), or on ``where``'s backend."""
     if where is not None:
         return _train_on_backend(cfg, where, protocol, settings, init_model, seed, out)
     resume_dir = Path(str(cfg.resume)) if cfg.get("resume") else None
