@@ -126,3 +126,26 @@ def test_settings_name_the_bad_key() -> None:
         Settings.of(OmegaConf.merge(base, {"robustness_seeds": 1.5}))
     with pytest.raises(HybridNavError, match=r"^scenarios: give at least one"):
         Settings.of(OmegaConf.merge(base, {"scenarios": []}))
+
+
+@pytest.mark.slow
+def test_paper_scale_reproduction_meets_the_papers_figures(tmp_path: Path) -> None:
+    """``hnav reproduce`` in full (about 30 s on 2 cores): every figure the paper states for
+    the indirect map but T(25 mm) (10.0 against 9 steps/m, see the README), and each scenario
+    reaches its goal."""
+    done = hnav("reproduce", f"out_dir={tmp_path}", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    doc = json.loads((tmp_path / "metrics.json").read_text())
+    verdicts = {(r["index"], r["mapping"]): r["verdict"] for r in doc["paper_comparison"]}
+    for key in (
+        ("E", "indirect"),
+        ("E", "direct"),
+        ("P(5 mm)", "indirect"),
+        ("P(25 mm)", "indirect"),
+    ):
+        assert verdicts[key] == "as good or better", key
+    assert doc["reaching"]["indirect"]["T_25mm"] < 1.15 * 9.0
+    assert {m["outcome"] for m in doc["scenarios"].values()} == {"reached"}
+    assert all(r["success_rate"] >= 0.9 for r in doc["robustness"])
+    # Fig. 9: the closed doorway makes the planner change its checkpoints
+    assert doc["scenarios"]["fig9_changed_environment"]["plan_changes"] >= 1
