@@ -104,6 +104,21 @@ def _warn_shadowed(probe: list[str]) -> None:
             )
 
 
+_LAUNCHER_EXTRAS = {
+    "ray": "ray",
+    "ray_aws": "ray",
+    "submitit_slurm": "slurm",
+    "submitit_local": "slurm",
+}
+
+
+def _launcher_hint(override: str) -> str:
+    """How to install a launcher that is one of hybridnav's optional extras."""
+    key, _, value = override.partition("=")
+    extra = _LAUNCHER_EXTRAS.get(value) if key.lstrip("+~") == "hydra/launcher" else None
+    return f' (hydra/launcher={value} needs pip install "hybridnav[{extra}]")' if extra else ""
+
+
 def check_overrides(verb: str, args: list[str]) -> None:
     """Compose ``verb``'s config with ``args``; raise HybridNavError on the first bad one."""
     from hydra import compose, initialize_config_dir
@@ -122,6 +137,7 @@ def check_overrides(verb: str, args: list[str]) -> None:
             options = ", ".join(err.options or [])
             raise HybridNavError(
                 f"override {group or verb}: no such config option; available: {options}"
+                f"{_launcher_hint(group)}"
             ) from err
         except ConfigCompositionException as err:
             message = str(err).splitlines()[0]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import re
@@ -195,3 +196,11 @@ def test_a_missing_launcher_is_one_line_naming_the_installed_ones(tmp_path: Path
     assert result.stderr.startswith("hnav: error: override hydra/launcher=nosuch: no such config")
     assert "joblib" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_a_launcher_of_a_missing_extra_says_which_to_install(tmp_path: Path) -> None:
+    if importlib.util.find_spec("hydra_plugins.hydra_ray_launcher") is not None:
+        pytest.skip("the ray extra is installed here")
+    result = hnav(*RUN, "seed=0,1", "hydra/launcher=ray", cwd=tmp_path)
+    assert result.returncode == 2
+    assert result.stderr.strip().endswith('(hydra/launcher=ray needs pip install "hybridnav[ray]")')
