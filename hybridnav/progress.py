@@ -81,7 +81,7 @@ def attach_worker(queue: Any) -> None:
 class _Display:
     """A rich :class:`~rich.progress.Progress` fed by reports from this and worker processes."""
 
-    def __init__(self, title: str) -> None:
+    def __init__(self) -> None:
         from rich.console import Console
         from rich.progress import (
             BarColumn,
@@ -103,7 +103,6 @@ class _Display:
             console=self.console,
             transient=False,
         )
-        self.title = title
         self.tasks: dict[str, Any] = {}
         self.queue: Any = None
         self._thread: threading.Thread | None = None
@@ -154,28 +153,27 @@ class _Plain:
     """No display: each report's line, printed as it comes (worker lines too)."""
 
     def __init__(self) -> None:
-        self.queue: Any = None
-        self._thread: threading.Thread | None = None
+        self.queue: Any = None  # workers print for themselves: their stdout is ours
 
     def __call__(self, item: Report) -> None:
         if item.line is not None:
             print(item.line, flush=True)
 
     def start(self) -> None:
-        self.queue = None  # workers print for themselves: their stdout is ours
+        return
 
     def stop(self) -> None:
         return
 
 
 @contextmanager
-def progress_display(title: str = "") -> Iterator[None]:
+def progress_display() -> Iterator[None]:
     """Show the reports made inside this block (re-entrant: an inner block joins the outer)."""
     global _sink
     if _sink is not None:
         yield
         return
-    display: _Display | _Plain = _Plain() if plain() else _Display(title)
+    display: _Display | _Plain = _Plain() if plain() else _Display()
     display.start()
     handlers = _route_logging(display)
     _sink = display

@@ -6,6 +6,15 @@ import subprocess
 import sys
 from pathlib import Path
 
+TINY_TRAINING = (
+    "protocol=smoke",
+    "protocol.train_steps=300",
+    "protocol.test_interval_steps=300",
+    "protocol.test_targets=4",
+    "protocol.n_trials=1",
+)
+"""An ``hnav train`` of one 300-step trial (about a second)."""
+
 
 def hnav(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     """``python -m hybridnav ARGS`` in ``cwd``, output captured as text."""

@@ -7,17 +7,11 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from cli_helpers import hnav
+from cli_helpers import TINY_TRAINING, hnav
 
 from hybridnav.io.ekm_file import read_model
 
-TRAIN = (
-    "protocol=smoke",
-    "protocol.train_steps=300",
-    "protocol.test_interval_steps=300",
-    "protocol.test_targets=4",
-    "protocol.n_trials=1",
-)
+TRAIN = TINY_TRAINING
 
 
 def _written(stdout: str, cwd: Path) -> list[Path]:

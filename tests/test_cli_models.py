@@ -8,15 +8,9 @@ import sys
 from pathlib import Path
 
 import pytest
-from cli_helpers import hnav
+from cli_helpers import TINY_TRAINING, hnav
 
-TRAIN = (
-    "protocol=smoke",
-    "protocol.train_steps=300",
-    "protocol.test_interval_steps=300",
-    "protocol.test_targets=4",
-    "protocol.n_trials=1",
-)
+TRAIN = TINY_TRAINING
 
 
 @pytest.fixture(scope="module")

@@ -43,7 +43,7 @@ def test_on_a_terminal_workers_reports_reach_the_bars(monkeypatch: pytest.Monkey
     stream = logging.StreamHandler()
     root.addHandler(stream)
     try:
-        with progress.progress_display("test"):
+        with progress.progress_display():
             # the log handler goes through the bars' console while they show
             assert stream not in root.handlers
             # each worker reports ("job", item, 3) from its own process

@@ -186,7 +186,7 @@ def _train_trials(
         f"on {protocol.n_workers()} process(es)",
         flush=True,
     )
-    with progress_display("training"):
+    with progress_display():
         outcomes = run_trials(jobs, protocol.n_workers())
     path = _write_training(
         cfg, out, outcomes, protocol, settings, seed, time.perf_counter() - start
@@ -231,7 +231,7 @@ def _train_on_backend(
             "robot pushing a wall can stay pinned there (world=open_field_large avoids it)",
             flush=True,
         )
-    with progress_display("training"):
+    with progress_display():
         outcomes = run_backend_trials(jobs, protocol.n_workers())
     return _write_training(
         cfg, out, outcomes, protocol, settings, seed, time.perf_counter() - start
@@ -292,7 +292,7 @@ def evaluate_model(cfg: DictConfig) -> Path:
         f"{protocol.test_targets} targets each, and the oracles",
         flush=True,
     )
-    with progress_display("testing"):
+    with progress_display():
         if where is None:
             evaluation = evaluate(model_file.models, build_arena(cfg), protocol, seed)
         else:

@@ -12,7 +12,6 @@ folders holding ``ekm.h5`` files), it reads every model file below them and the
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -21,6 +20,7 @@ import numpy as np
 
 from hybridnav.errors import HybridNavError
 from hybridnav.io.ekm_file import ModelFile, read_model
+from hybridnav.io.files import read_json_object
 
 PANEL_ORDER = ("direct", "indirect")  # the paper's Fig. 6: (a) direct, (b) indirect
 
@@ -51,11 +51,8 @@ def read_metrics(model: ModelFile) -> dict[str, Any] | None:
     path = model.path.parent / "metrics.json"
     if not path.is_file():
         return None
-    try:
-        doc = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as err:
-        raise HybridNavError(f"{path}: not readable JSON ({err})") from err
-    if not isinstance(doc, dict) or doc.get("schema") != "hybridnav.metrics":
+    doc = read_json_object(path)
+    if doc.get("schema") != "hybridnav.metrics":
         raise HybridNavError(f"{path}: schema: expected hybridnav.metrics")
     return doc
 

@@ -31,6 +31,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from hybridnav.errors import HybridNavError, check_number
 from hybridnav.experiment.build import check_seed
+from hybridnav.io.files import read_json_object
 from hybridnav.resources import data_dir
 
 SCHEMA = "hybridnav.reproduction"
@@ -223,7 +224,7 @@ def reproduce(cfg: DictConfig, started: float | None = None) -> list[Path]:
         written += save_run_figure(read_trajectory(output.trajectory), out / scenario)
     stage_s["figures"] = time.perf_counter() - t0
     reaching = {m: reaching_summary(models[m]) for m in MAPPINGS}
-    scenarios = {s: _read_json(o.metrics) for s, o in run_outputs.items()}
+    scenarios = {s: read_json_object(o.metrics) for s, o in run_outputs.items()}
     prov = provenance(OmegaConf.to_yaml(cfg, resolve=True), settings.seed)
     prov["git_commit"] = commit
     doc = {
@@ -268,19 +269,9 @@ def _robustness(settings: Settings, model: Path) -> list[dict[str, Any]]:
     workers = settings.workers or os.cpu_count() or 1
     target = settings.out_dir / "robustness"
     run_sweep(configs, settings.robustness_seeds, list(VARIANTS), workers, target)
-    doc = _read_json(target / "robustness.json")
+    doc = read_json_object(target / "robustness.json")
     table = doc.get("table")
     return list(table) if isinstance(table, list) else []
-
-
-def _read_json(path: Path) -> dict[str, Any]:
-    try:
-        doc = json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as err:
-        raise HybridNavError(f"{path}: not readable JSON ({err})") from err
-    if not isinstance(doc, dict):
-        raise HybridNavError(f"{path}: expected a JSON object")
-    return doc
 
 
 def stable_step(steps: np.ndarray, error_m: np.ndarray, factor: float = STABLE_FACTOR) -> int:
@@ -297,7 +288,7 @@ def reaching_summary(model_path: Path) -> dict[str, Any]:
     """The §3.1 figures of one trained model, read from its ``metrics.json`` and ``ekm.h5``."""
     from hybridnav.io.ekm_file import read_model
 
-    doc = _read_json(model_path.parent / "metrics.json")
+    doc = read_json_object(model_path.parent / "metrics.json")
     model = read_model(model_path)
 
     def at(key: str, eps: str) -> float | None:

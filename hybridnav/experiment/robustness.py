@@ -248,7 +248,7 @@ def run_sweep(
     rows: list[dict[str, Any]] = []
     for name in configs:
         part = [j for j in jobs if j.scenario == name]
-        with progress_display("robustness"):
+        with progress_display():
             done = parallel_map(run_one, part, workers, counter(name, len(part)))
         rows.extend(done)
         reached = sum(r["outcome"] == "reached" for r in done)

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from hybridnav.errors import HybridNavError
 
@@ -47,6 +49,17 @@ def atomic_output(path: str | Path, what: str = "file") -> Iterator[Path]:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def read_json_object(path: str | Path) -> dict[str, Any]:
+    """A JSON file holding an object; an unreadable one is one line naming the file."""
+    try:
+        doc = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as err:
+        raise HybridNavError(f"{path}: not readable JSON ({err})") from err
+    if not isinstance(doc, dict):
+        raise HybridNavError(f"{path}: expected a JSON object")
+    return doc
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:

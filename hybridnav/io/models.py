@@ -10,7 +10,6 @@ stored in a file is ever executed.
 
 from __future__ import annotations
 
-import json
 import os
 import re
 import shutil
@@ -20,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from hybridnav.errors import HybridNavError, closest
+from hybridnav.io.files import read_json_object
 
 MODEL_FILE = "ekm.h5"
 METRICS_FILE = "metrics.json"
@@ -131,10 +131,7 @@ def describe_model(name: str, path: Path) -> ModelEntry:
     metrics: dict[str, Any] = {}
     metrics_path = path.parent / METRICS_FILE
     if metrics_path.is_file():
-        try:
-            doc = json.loads(metrics_path.read_text())
-        except (OSError, json.JSONDecodeError) as err:
-            raise HybridNavError(f"{metrics_path}: not readable JSON ({err})") from err
+        doc = read_json_object(metrics_path)
         metrics = {
             "E_m": doc.get("mean_positioning_error_m"),
             "P_5mm": (doc.get("reach_probability") or {}).get("0.005"),
