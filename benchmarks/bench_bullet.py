@@ -12,10 +12,10 @@ scene building excluded:
 * ``raw_advance.<sim>``: a bare loop of ``sim.advance(128, command)``, the command changing
   every 8 calls, in open_field;
 * ``ekm_training.<sim>.*``: EKM training on a pybullet preset as ``hnav train sim=<sim>``
-  runs it (:class:`~hybridnav.experiment.backend_trials.BackendTrainer`) for
+  runs it (:class:`~hybridnav.trials.backend.BackendTrainer`) for
   ``--train-steps`` steps and one §3.1 test, extrapolated (linearly: stated as such) to the
   §3.1 trial of 100,000 steps and 11 tests, next to the compiled kinematic loop's trial;
-* with ``--parity``: one line per parity row (``hybridnav.experiment.parity``), the open-loop
+* with ``--parity``: one line per parity row (``benchmarks/parity.py``), the open-loop
   sequences and a recorded navigation run, on both pybullet presets; the Markdown table goes
   to stderr.
 
@@ -35,12 +35,12 @@ from typing import Any
 import numpy as np
 
 from hybridnav.control.ekm import EkmSettings
-from hybridnav.experiment import parity
-from hybridnav.experiment.backend_trials import BackendArena, BackendTrainer, run_test_on_backend
-from hybridnav.experiment.build import node
-from hybridnav.experiment.protocol import Arena, ProtocolSettings, TrialStreams
-from hybridnav.experiment.robustness import RobustnessJob, run_one, scenario_configs
-from hybridnav.experiment.trials import start_trial, train_until, training_targets
+import parity
+from hybridnav.trials.backend import BackendArena, BackendTrainer, run_test_on_backend
+from hybridnav.app.build import node
+from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
+from hybridnav.app.robustness import RobustnessJob, run_one, scenario_configs
+from hybridnav.trials.compiled import start_trial, train_until, training_targets
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import WheelSpeeds
 from hybridnav.world.files import load_world, resolve_world

@@ -22,9 +22,9 @@ import tempfile
 import time
 
 from hybridnav.control.ekm import EkmSettings
-from hybridnav.experiment.assessment import evaluation_of, run_test
-from hybridnav.experiment.protocol import Arena, ProtocolSettings, TrialStreams
-from hybridnav.experiment.trials import (
+from hybridnav.trials.assessment import evaluation_of, run_test
+from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
+from hybridnav.trials.compiled import (
     TrialJob,
     run_trial,
     run_trials,
@@ -110,9 +110,9 @@ def in_fresh_cache(code: str) -> float:
 
 COMPILE_ONLY = """
 from hybridnav.control.ekm import EkmSettings
-from hybridnav.experiment.assessment import run_test
-from hybridnav.experiment.protocol import Arena, ProtocolSettings, TrialStreams
-from hybridnav.experiment.trials import TrialJob, run_trial, start_trial
+from hybridnav.trials.assessment import run_test
+from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
+from hybridnav.trials.compiled import TrialJob, run_trial, start_trial
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.world.files import load_world, resolve_world
 arena = Arena.of(RobotSpec(), load_world(resolve_world("open_field")), 8, "slide", 1024, 128)

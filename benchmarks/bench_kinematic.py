@@ -71,7 +71,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=2000.0, help="simulated seconds")
     args = parser.parse_args()
     t0 = time.perf_counter()
-    from hybridnav.sim import _kernel  # noqa: F401  (numba import and cache load)
+    from hybridnav.sim import kernel  # noqa: F401  (numba import and cache load)
 
     emit("kinematic.import_and_cache_load", time.perf_counter() - t0, "s")
     for engine, world, seconds in (

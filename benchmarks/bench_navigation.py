@@ -14,7 +14,7 @@ import json
 
 import numpy as np
 
-from hybridnav.experiment.robustness import RobustnessJob, run_one, scenario_configs
+from hybridnav.app.robustness import RobustnessJob, run_one, scenario_configs
 
 SCENARIOS = (
     "plain_three_rooms",

@@ -81,7 +81,7 @@ def figures(
 ) -> None:
     """Draw the paper's Figs. 4-6 (PNG and PDF) from stored training results."""
     with user_errors():
-        from hybridnav.experiment.figures import draw_figures
+        from hybridnav.app.figures import draw_figures
 
         first = run_dirs[0]
         target = out or (first.parent if first.is_file() else first) / "figures"
@@ -151,7 +151,7 @@ def robustness(
     import time
 
     with user_errors():
-        from hybridnav.experiment.robustness import run_sweep, scenario_configs
+        from hybridnav.app.robustness import run_sweep, scenario_configs
 
         names = [n.strip() for n in scenarios.split(",") if n.strip()]
         configs = scenario_configs(names, list(ctx.args))
@@ -177,8 +177,8 @@ def reproduce(ctx: typer.Context) -> None:
     with user_errors():
         from hydra import compose, initialize_config_dir
 
-        from hybridnav.experiment.overrides import check_overrides
-        from hybridnav.experiment.reproduce import reproduce as reproduce_paper
+        from hybridnav.app.overrides import check_overrides
+        from hybridnav.app.reproduce import reproduce as reproduce_paper
 
         args = list(ctx.args)
         check_overrides("reproduce", args)
@@ -241,7 +241,7 @@ def report(
 ) -> None:
     """Tabulate a sweep (Markdown, CSV): every job, means and stds over seeds; plot a metric."""
     with user_errors():
-        from hybridnav.experiment.sweep_report import groups_markdown, write_report
+        from hybridnav.app.report import groups_markdown, write_report
 
         result, written = write_report(sweep_dir, out, metric=metric, param=param)
     typer.echo(groups_markdown(result))
@@ -254,14 +254,14 @@ def report(
 def _forward(verb: str, args: list[str]) -> None:
     import hydra
 
-    from hybridnav.experiment import tasks
-    from hybridnav.experiment.overrides import check_overrides, use_plugin_confs
+    from hybridnav.app import navigation as tasks
+    from hybridnav.app.overrides import check_overrides, use_plugin_confs
 
     use_plugin_confs()  # the hybridnav.conf entry points' conf/ folders join the search path
     with user_errors():
         check_overrides(verb, args)
 
-    from hybridnav.experiment.sweeps import supervise
+    from hybridnav.app.sweeps import supervise
 
     main = hydra.main(version_base="1.3", config_path=str(data_dir("conf")), config_name=verb)
     saved, sys.argv = sys.argv, [f"hnav {verb}", *args]  # hydra reads sys.argv (hydra#1964)

@@ -1,7 +1,7 @@
 """Progress of long work: rich bars on a terminal, plain lines elsewhere (pipes, CI, logs).
 
 Work reports through :func:`report` wherever it runs: in the process that opened a
-:func:`progress_display`, or in a worker process of :func:`~hybridnav.experiment.protocol.parallel_map`,
+:func:`progress_display`, or in a worker process of :func:`~hybridnav.trials.protocol.parallel_map`,
 whose reports travel back over a queue.  With no display open, :func:`report` prints its
 line (if any) and nothing else, which is what a plain run has always printed.
 

@@ -95,7 +95,7 @@ def sensed_point(
 ) -> tuple[float, float]:
     """(alpha [rad], d [m]) of a point seen from a pose, with scaled Gaussian noise.
 
-    Scalar, so the compiled trial loop (:mod:`hybridnav.experiment._trial_kernel`) compiles
+    Scalar, so the compiled trial loop (:mod:`hybridnav.trials._kernel`) compiles
     this very function; with zero noise it is :func:`egocentric`.
     """
     dx = point_x_m - x_m

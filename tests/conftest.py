@@ -58,7 +58,7 @@ def ci_model(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """An indirect EKM trained at CI size with the §3.1 protocol (about 1 s), shared."""
     from hydra import compose, initialize_config_dir
 
-    from hybridnav.experiment.ekm_tasks import train
+    from hybridnav.app.training import train
 
     out = tmp_path_factory.mktemp("ci_model")
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):

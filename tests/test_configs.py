@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from hybridnav.errors import HybridNavError
-from hybridnav.experiment.build import (
+from hybridnav.app.build import (
     build_experiment,
     build_robot,
     build_settings,

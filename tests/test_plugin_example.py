@@ -142,7 +142,7 @@ def test_conf_discovery_reads_metadata_only_and_builtins_win_a_clash(
 ) -> None:
     from hydra import compose, initialize_config_dir
 
-    from hybridnav.experiment.overrides import check_overrides, use_plugin_confs
+    from hybridnav.app.overrides import check_overrides, use_plugin_confs
     from hybridnav.plugins import conf_dirs
     from hybridnav.resources import data_dir
 

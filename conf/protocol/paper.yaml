@@ -1,4 +1,4 @@
-# The §3.1 protocol (hybridnav.experiment.protocol.ProtocolSettings): 5 trials of 100,000
+# The §3.1 protocol (hybridnav.trials.protocol.ProtocolSettings): 5 trials of 100,000
 # steps of 1.024 s, a test every 10,000 steps with 50 random targets.
 n_trials: 5
 train_steps: 100000

@@ -36,9 +36,9 @@ def compiled() -> ModuleType:
     """The compiled EKM steps (numba loads on first use, so ``hnav --help`` stays fast)."""
     global _COMPILED
     if _COMPILED is None:
-        from hybridnav.control import _ekm_compiled
+        from hybridnav.control import ekm_kernel
 
-        _COMPILED = _ekm_compiled
+        _COMPILED = ekm_kernel
     return _COMPILED
 
 

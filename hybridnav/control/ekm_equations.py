@@ -2,7 +2,7 @@
 
 Every function is plain numpy on arrays of neurons and runs as it is when called from
 Python (the tests check each against hand-computed values); ``register_jitable`` lets the
-compiled EKM step and training loop (:mod:`hybridnav.control._ekm_compiled`) compile these
+compiled EKM step and training loop (:mod:`hybridnav.control.ekm_kernel`) compile these
 very functions in.  Scalars come in as floats and options as small integers, for numba.
 
 Shapes: ``weights`` ``(N, 2)`` rows w_i = (alpha_i [rad], d_i [m]); ``matrices`` ``(N, 2, 2)``

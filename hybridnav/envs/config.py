@@ -87,7 +87,7 @@ def compose_run_config(
             with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
                 cfg = compose(VERB, overrides=args)
         except Exception as err:  # Hydra raises many types: hnav's check names the override
-            from hybridnav.experiment.overrides import check_overrides
+            from hybridnav.app.overrides import check_overrides
 
             check_overrides(VERB, args)
             raise HybridNavError(f"overrides: {' '.join(str(err).split())}") from err

@@ -38,7 +38,7 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from hybridnav.errors import HybridNavError, check_number
-from hybridnav.experiment.build import build_experiment
+from hybridnav.app.build import build_experiment
 from hybridnav.robot.sensing import sense_checkpoint
 from hybridnav.runtime.scheduler import (
     COLLIDED,

@@ -91,7 +91,7 @@ def hybrid_policy(env: Any, reacher: TargetReacher | None = None) -> HybridPolic
     """
     nav = _navigation_env(env)
     if reacher is None:
-        from hybridnav.experiment.tasks import check_reacher_model
+        from hybridnav.app.navigation import check_reacher_model
 
         check_reacher_model(nav.cfg)
         reacher = nav.runtime.reacher

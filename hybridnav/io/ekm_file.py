@@ -33,9 +33,9 @@ from hybridnav.errors import HybridNavError
 from hybridnav.io.hdf5 import atomic_h5, open_checked, read_attr, read_dataset
 
 if TYPE_CHECKING:
-    from hybridnav.experiment.assessment import ReachingMetrics
-    from hybridnav.experiment.protocol import Arena, TrialStreams
-    from hybridnav.experiment.trials import TrialState
+    from hybridnav.trials.assessment import ReachingMetrics
+    from hybridnav.trials.protocol import Arena, TrialStreams
+    from hybridnav.trials.compiled import TrialState
 
 SCHEMA = "hybridnav.ekm"
 SCHEMA_VERSION = 1
@@ -289,8 +289,8 @@ def _read_checkpoint(
     arena: Arena,
     streams: TrialStreams,
 ) -> TrialState:
-    from hybridnav.experiment.assessment import ReachingMetrics
-    from hybridnav.experiment.trials import start_trial
+    from hybridnav.trials.assessment import ReachingMetrics
+    from hybridnav.trials.compiled import start_trial
 
     with open_checked(path, CHECKPOINT_SCHEMA, CHECKPOINT_VERSION) as f:
         found = read_attr(f, "fingerprint", path)

@@ -43,9 +43,9 @@ def _kernels() -> ModuleType:
     # numba loads (and compiles, on a cold cache) only when a compiled backend first runs
     global _KERNELS
     if _KERNELS is None:
-        from hybridnav.sim import _kernel
+        from hybridnav.sim import kernel
 
-        _KERNELS = _kernel
+        _KERNELS = kernel
     return _KERNELS
 
 

@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from hybridnav.control._ekm_compiled import ekm_command, ekm_learn
+from hybridnav.control.ekm_kernel import ekm_command, ekm_learn
 from hybridnav.control.ekm_equations import (
     FALLBACK_BEARING,
     FALLBACK_PAPER,

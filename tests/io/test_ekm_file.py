@@ -13,9 +13,9 @@ import pytest
 
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.errors import HybridNavError
-from hybridnav.experiment.assessment import ReachingMetrics, run_test
-from hybridnav.experiment.protocol import Arena, ProtocolSettings, TrialStreams
-from hybridnav.experiment.trials import start_trial, train_until, training_targets
+from hybridnav.trials.assessment import ReachingMetrics, run_test
+from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
+from hybridnav.trials.compiled import start_trial, train_until, training_targets
 from hybridnav.io.ekm_file import (
     Curve,
     read_checkpoint,

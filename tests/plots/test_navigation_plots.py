@@ -37,7 +37,7 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 def _run(world: str, out: Path) -> TrajectoryRecord:
     from hydra import compose, initialize_config_dir
 
-    from hybridnav.experiment.tasks import run
+    from hybridnav.app.navigation import run
 
     with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
         cfg = compose(

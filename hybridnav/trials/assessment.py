@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hybridnav.control.ekm import EkmModel
-from hybridnav.experiment.protocol import (
+from hybridnav.trials.protocol import (
     Arena,
     ProtocolSettings,
     TrialStreams,
@@ -74,7 +74,7 @@ def run_test(
     reacher: str = "ekm",
 ) -> TargetOutcomes:
     """One §3.1 test of ``model`` (or of an oracle) with learning off."""
-    from hybridnav.experiment import _trial_kernel as kernel
+    from hybridnav.trials import _kernel as kernel
 
     targets, motor_rng, sense = trial_test_inputs(protocol, streams)
     n = len(targets)

@@ -13,8 +13,8 @@ import yaml
 from cli_helpers import hnav
 
 from hybridnav.errors import HybridNavError
-from hybridnav.experiment import sweeps
-from hybridnav.experiment.sweeps import (
+from hybridnav.app import sweeps
+from hybridnav.app.sweeps import (
     STATUS_FILE,
     JobResult,
     SweepLog,

@@ -30,7 +30,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from hybridnav.errors import HybridNavError, check_number
-from hybridnav.experiment.build import check_seed
+from hybridnav.app.build import check_seed
 from hybridnav.io.files import read_json_object
 from hybridnav.resources import data_dir
 
@@ -139,7 +139,7 @@ def part_overrides(settings: Settings) -> tuple[dict[str, list[str]], dict[str, 
 
     The run overrides lack ``model=``: the model exists only once training has run.
     """
-    from hybridnav.experiment.overrides import check_overrides
+    from hybridnav.app.overrides import check_overrides
 
     train = {}
     for mapping in MAPPINGS:
@@ -174,8 +174,9 @@ def reproduce(cfg: DictConfig, started: float | None = None) -> list[Path]:
     """Run the whole reproduction described by ``cfg``; returns the files written."""
     from hydra import compose, initialize_config_dir
 
-    from hybridnav.experiment import ekm_tasks, tasks
-    from hybridnav.experiment.figures import draw_figures
+    from hybridnav.app import navigation as tasks
+    from hybridnav.app import training as ekm_tasks
+    from hybridnav.app.figures import draw_figures
     from hybridnav.io.provenance import git_commit, provenance
     from hybridnav.io.trajectory import read_trajectory
     from hybridnav.plots.navigation import save_run_figure
@@ -261,7 +262,7 @@ def _stage(k: int, n: int, what: str) -> None:
 
 
 def _robustness(settings: Settings, model: Path) -> list[dict[str, Any]]:
-    from hybridnav.experiment.robustness import VARIANTS, run_sweep, scenario_configs
+    from hybridnav.app.robustness import VARIANTS, run_sweep, scenario_configs
 
     configs = scenario_configs(
         list(settings.scenarios), [f"model={model}", f"sim={settings.scenario_sim}"]

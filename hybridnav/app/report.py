@@ -3,7 +3,7 @@
 A sweep folder (``results/<verb>/multirun/<time>``) holds one folder per job, each with the
 overrides Hydra gave it (``.hydra/overrides.yaml``), the task it ran (``.hydra/config.yaml``:
 ``task_name``), its ``metrics.json`` and the ``job_status.json`` of
-:mod:`hybridnav.experiment.sweeps`.  The swept parameters are the overrides whose values
+:mod:`hybridnav.app.sweeps`.  The swept parameters are the overrides whose values
 differ between jobs (the others are listed once, as fixed); jobs are grouped by every swept
 parameter except ``seed`` and each group gets the mean, the sample standard deviation and n
 of every metric.  A failed job is a row with its error, and counts in no mean.

@@ -19,7 +19,7 @@ import pytest
 
 pytest.importorskip("pybullet")
 
-from hybridnav.experiment import parity
+import parity
 from hybridnav.protocols import SimBackend
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.runtime.scheduler import REACHED, RuntimeSettings

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hybridnav.errors import HybridNavError
-from hybridnav.experiment.robustness import markdown_table, perturb_world, summarise, sweep_jobs
+from hybridnav.app.robustness import markdown_table, perturb_world, summarise, sweep_jobs
 from hybridnav.world.files import load_world, resolve_world
 from hybridnav.world.geometry import clearance, solid_geometry
 

@@ -1,17 +1,17 @@
 """The §3.1 protocol on any simulator backend (``sim=pybullet``), through SimBackend calls.
 
-The compiled loops of :mod:`hybridnav.experiment._trial_kernel` are the kinematic model
+The compiled loops of :mod:`hybridnav.trials._kernel` are the kinematic model
 unrolled; a physics backend cannot be unrolled into them, so here the same rules drive a
 backend's ``reset``/``advance``:
 
 - training (:class:`BackendTrainer`) is the runtime's training run (what
-  :func:`~hybridnav.experiment.trials.train_in_runtime` does) written as a loop that can stop
+  :func:`~hybridnav.trials.compiled.train_in_runtime` does) written as a loop that can stop
   at every test step and go on: a tick senses the target, gives it up after
   ``train_step_cap`` ticks or passes it within ``train_tolerance_m``, commands c_p with
   exploration, holds it for ``reach_period_ms`` in ``avoid_period_ms`` pieces and, at the
   next tick, learns from the move.  It draws every random number as the runtime does, so on
   the kinematic backend it gives the compiled loop's arrays (a test checks it);
-- testing (:func:`run_test_on_backend`) is :func:`~hybridnav.experiment.assessment.run_test`'s
+- testing (:func:`run_test_on_backend`) is :func:`~hybridnav.trials.assessment.run_test`'s
   rules (stop rule, step cap, coasting to rest), on a fresh backend from the origin.  The
   first time within each epsilon is taken every ``avoid_period_ms`` (the compiled test takes
   it every substep), so T(epsilon) can come out up to 1/8 step later.
@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from hybridnav.control.ekm import EkmModel, EKMReacher, EkmSettings
-from hybridnav.experiment.assessment import (
+from hybridnav.trials.assessment import (
     Evaluation,
     ReachingMetrics,
     TargetOutcomes,
@@ -40,13 +40,13 @@ from hybridnav.experiment.assessment import (
     tested,
     trial_test_inputs,
 )
-from hybridnav.experiment.protocol import (
+from hybridnav.trials.protocol import (
     Arena,
     ProtocolSettings,
     TrialStreams,
     parallel_map,
 )
-from hybridnav.experiment.trials import TrialOutcome, training_targets
+from hybridnav.trials.compiled import TrialOutcome, training_targets
 from hybridnav.protocols import SimBackend
 from hybridnav.robot.sensing import sense_checkpoint
 from hybridnav.robot.spec import RobotSpec
@@ -176,7 +176,7 @@ def run_test_on_backend(
     reacher: str = "ekm",
 ) -> TargetOutcomes:
     """One §3.1 test of ``model`` (or an oracle) on a fresh backend, learning off."""
-    from hybridnav.experiment import _trial_kernel as kernel
+    from hybridnav.trials import _kernel as kernel
 
     targets, motor_rng, sense = trial_test_inputs(protocol, streams)
     arena, eps = where.arena, np.array(protocol.epsilons_m)

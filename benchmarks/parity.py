@@ -121,7 +121,7 @@ def compose_config(*overrides: str) -> DictConfig:
     """The ``hnav run`` config composed from the shipped ``conf/`` with ``overrides``."""
     from hydra import compose, initialize_config_dir
 
-    from hybridnav.experiment.overrides import use_plugin_confs
+    from hybridnav.app.overrides import use_plugin_confs
     from hybridnav.resources import data_dir
 
     use_plugin_confs()
@@ -131,7 +131,7 @@ def compose_config(*overrides: str) -> DictConfig:
 
 def sim_backend(preset: str, **params: Any) -> SimBackend:
     """A backend built from ``conf/sim/<preset>.yaml``, with ``params`` overriding its keys."""
-    from hybridnav.experiment.build import node
+    from hybridnav.app.build import node
     from hybridnav.plugins import sims
 
     backend: SimBackend = sims.create(
@@ -169,8 +169,8 @@ def recorded_run(
 
     ``model`` is a trained ``ekm.h5`` (the EKM reacher); None runs the classic reacher.
     """
-    from hybridnav.experiment.build import build_experiment, seed_generators
-    from hybridnav.experiment.tasks import check_reacher_model
+    from hybridnav.app.build import build_experiment, seed_generators
+    from hybridnav.app.navigation import check_reacher_model
     from hybridnav.runtime.scheduler import Runtime
 
     reacher = [f"model={Path(model).resolve()}"] if model is not None else ["reacher=classic"]

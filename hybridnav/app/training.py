@@ -20,14 +20,14 @@ from omegaconf import DictConfig, OmegaConf
 
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.errors import HybridNavError
-from hybridnav.experiment.assessment import Evaluation, ReachingMetrics, evaluate, evaluation_of
-from hybridnav.experiment.backend_trials import (
+from hybridnav.trials.assessment import Evaluation, ReachingMetrics, evaluate, evaluation_of
+from hybridnav.trials.backend import (
     BackendArena,
     BackendTrialJob,
     evaluate_on_backend,
     run_backend_trials,
 )
-from hybridnav.experiment.build import (
+from hybridnav.app.build import (
     build_robot,
     build_settings,
     build_slot,
@@ -36,8 +36,8 @@ from hybridnav.experiment.build import (
     models_dir,
     node,
 )
-from hybridnav.experiment.protocol import Arena, ProtocolSettings
-from hybridnav.experiment.trials import TrialJob, TrialOutcome, run_trials
+from hybridnav.trials.protocol import Arena, ProtocolSettings
+from hybridnav.trials.compiled import TrialJob, TrialOutcome, run_trials
 from hybridnav.io.models import check_name, check_name_free, keep_model, resolve_model
 from hybridnav.progress import progress_display
 from hybridnav.robot.spec import RobotSpec
@@ -116,7 +116,7 @@ def _fingerprint(cfg: DictConfig) -> str:
 
 def train(cfg: DictConfig) -> Path:
     """The §3.1 training trials (``hnav train``); returns the path of ``ekm.h5``."""
-    from hybridnav.experiment.tasks import output_dir
+    from hybridnav.app.navigation import output_dir
     from hybridnav.io.ekm_file import read_model
 
     seed = check_seed(cfg.seed)
@@ -279,7 +279,7 @@ def _write_training(
 
 def evaluate_model(cfg: DictConfig) -> Path:
     """The §3.1 test of a saved model (``hnav eval``); returns the path of ``metrics.json``."""
-    from hybridnav.experiment.tasks import output_dir
+    from hybridnav.app.navigation import output_dir
     from hybridnav.io.ekm_file import read_model
     from hybridnav.io.provenance import provenance
 

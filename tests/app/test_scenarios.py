@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from hybridnav.errors import HybridNavError
-from hybridnav.experiment.build import build_experiment, build_world
-from hybridnav.experiment.run_metrics import body_clearance_m, world_at
-from hybridnav.experiment.tasks import run
+from hybridnav.app.build import build_experiment, build_world
+from hybridnav.runtime.metrics import body_clearance_m, world_at
+from hybridnav.app.navigation import run
 from hybridnav.io.trajectory import read_trajectory
 from hybridnav.resources import data_dir
 from hybridnav.world.files import load_world, resolve_world

@@ -10,9 +10,9 @@ import pytest
 
 from hybridnav.control.ekm import EkmSettings
 from hybridnav.errors import HybridNavError
-from hybridnav.experiment.assessment import ReachingMetrics, run_test
-from hybridnav.experiment.protocol import Arena, ProtocolSettings, TrialStreams
-from hybridnav.experiment.trials import (
+from hybridnav.trials.assessment import ReachingMetrics, run_test
+from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
+from hybridnav.trials.compiled import (
     TrialJob,
     run_trial,
     run_trials,
@@ -109,7 +109,7 @@ def test_oracle_reaches_every_target_precisely(open_field) -> None:
 
 
 def _targets(protocol: ProtocolSettings) -> np.ndarray:
-    from hybridnav.experiment.protocol import disc_targets
+    from hybridnav.trials.protocol import disc_targets
 
     return disc_targets(
         TrialStreams.of(0, 0).generator("test").spawn(3)[0],
@@ -174,7 +174,7 @@ def test_paper_scale_protocol_meets_the_targets(open_field) -> None:
 
     The issue's accuracy targets for the indirect map, and better than direct on each.
     """
-    from hybridnav.experiment.assessment import evaluation_of
+    from hybridnav.trials.assessment import evaluation_of
 
     protocol = ProtocolSettings()
     direct = EkmSettings(

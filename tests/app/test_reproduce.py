@@ -10,7 +10,7 @@ import pytest
 from cli_helpers import hnav
 
 from hybridnav.errors import HybridNavError
-from hybridnav.experiment.reproduce import (
+from hybridnav.app.reproduce import (
     PAPER_FIGURES,
     comparison_rows,
     stable_step,
@@ -114,7 +114,7 @@ def test_comparison_verdicts_follow_the_paper_direction() -> None:
 def test_settings_name_the_bad_key() -> None:
     from omegaconf import OmegaConf
 
-    from hybridnav.experiment.reproduce import Settings
+    from hybridnav.app.reproduce import Settings
 
     base = OmegaConf.load(Path(__file__).parents[2] / "conf" / "reproduce.yaml")
     assert Settings.of(base).mappings == {"indirect": "ekm", "direct": "ekm_direct"}

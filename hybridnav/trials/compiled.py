@@ -9,13 +9,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hybridnav.control.ekm import EkmModel, EkmSettings
-from hybridnav.experiment.assessment import (
+from hybridnav.trials.assessment import (
     ReachingMetrics,
     TargetOutcomes,
     evaluate_trial,
     run_test,
 )
-from hybridnav.experiment.protocol import (
+from hybridnav.trials.protocol import (
     Arena,
     ProtocolSettings,
     TargetSequence,
@@ -64,7 +64,7 @@ def start_trial(
     init_model: EkmModel | None = None,
 ) -> TrialState:
     """A trial at step 0: the initial map (or a copy of ``init_model``), robot at the origin."""
-    from hybridnav.experiment import _trial_kernel as kernel
+    from hybridnav.trials import _kernel as kernel
 
     if init_model is not None:
         model = init_model.copy()
@@ -107,7 +107,7 @@ def train_until(
     ``trace``, if given, gets one row per step (pose at the tick and c_p), indexed by step;
     ``on_chunk(steps_done)`` is called after each chunk.
     """
-    from hybridnav.experiment import _trial_kernel as kernel
+    from hybridnav.trials import _kernel as kernel
 
     model = trial.model
     used = np.zeros(3, dtype=np.int64)

@@ -3,7 +3,7 @@
 A *nominal* run is the scenario's world as shipped with a new seed (sensor and motor noise);
 a *randomised* run also perturbs the world from the same seed: the static obstacle's position
 and size, the moving obstacle's phase and speed, the time the doorway closes.  Every run is
-scored with :mod:`hybridnav.experiment.run_metrics`; the table says, per scenario and
+scored with :mod:`hybridnav.runtime.metrics`; the table says, per scenario and
 variant, how often the robot reached the goal, how often it touched something, and how long
 its path was against the shortest.
 """
@@ -22,9 +22,9 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from hybridnav.errors import HybridNavError, check_number
-from hybridnav.experiment.build import build_experiment, seed_generators
-from hybridnav.experiment.protocol import parallel_map
-from hybridnav.experiment.run_metrics import run_metrics
+from hybridnav.app.build import build_experiment, seed_generators
+from hybridnav.trials.protocol import parallel_map
+from hybridnav.runtime.metrics import run_metrics
 from hybridnav.progress import counter, progress_display
 from hybridnav.world.geometry import clearance, solid_geometry
 from hybridnav.world.model import CircularPath, World
@@ -286,8 +286,8 @@ def scenario_configs(
     """Compose ``run`` with each scenario (an ``experiment`` name) and the same overrides."""
     from hydra import compose, initialize_config_dir
 
-    from hybridnav.experiment.overrides import check_overrides
-    from hybridnav.experiment.tasks import check_reacher_model
+    from hybridnav.app.overrides import check_overrides
+    from hybridnav.app.navigation import check_reacher_model
     from hybridnav.resources import data_dir
 
     if not scenarios:

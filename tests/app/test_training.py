@@ -13,7 +13,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from hybridnav.errors import HybridNavError
-from hybridnav.experiment.ekm_tasks import (
+from hybridnav.app.training import (
     _fingerprint,
     build_arena,
     build_ekm_settings,
@@ -21,8 +21,8 @@ from hybridnav.experiment.ekm_tasks import (
     evaluate_model,
     train,
 )
-from hybridnav.experiment.figures import draw_figures
-from hybridnav.experiment.trials import TrialJob, run_trial
+from hybridnav.app.figures import draw_figures
+from hybridnav.trials.compiled import TrialJob, run_trial
 from hybridnav.io.ekm_file import ModelFile, read_model
 from hybridnav.resources import data_dir
 

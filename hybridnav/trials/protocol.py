@@ -1,11 +1,11 @@
 """The paper's §3.1 protocol: its rules, random streams and training arena.
 
-A trial (:mod:`hybridnav.experiment.trials`) trains one EKM from the origin of an
+A trial (:mod:`hybridnav.trials.compiled`) trains one EKM from the origin of an
 obstacle-free world on a sequence of random targets (``train_steps`` ticks of 1.024 s) and
-tests it (:mod:`hybridnav.experiment.assessment`) with learning off every
+tests it (:mod:`hybridnav.trials.assessment`) with learning off every
 ``test_interval_steps``: from the origin, ``test_targets`` random targets in sequence, each
 until the robot stops.  Both run in the compiled loops of
-:mod:`hybridnav.experiment._trial_kernel`; a test checks that training there and in the
+:mod:`hybridnav.trials._kernel`; a test checks that training there and in the
 runtime give identical arrays.  Trials run in parallel processes.
 
 Random streams: each trial's :class:`numpy.random.SeedSequence` (from the seed and the trial

@@ -18,12 +18,12 @@ import numpy as np
 from numba import njit
 
 from hybridnav._numba_cache import drop_stale_cache
-from hybridnav.control._ekm_compiled import ekm_command, ekm_learn, explored
+from hybridnav.control.ekm_kernel import ekm_command, ekm_learn, explored
 from hybridnav.control.ekm_params import E_EXPLORE_INITIAL
 from hybridnav.robot.kinematics import drive_step
 from hybridnav.robot.motors import LAG
 from hybridnav.signals import sensed_point
-from hybridnav.sim._kernel import advance_packed, shaped_command
+from hybridnav.sim.kernel import advance_packed, shaped_command
 from hybridnav.sim.params import (
     P_ACCEL,
     P_MAX_SPEED,
@@ -38,9 +38,9 @@ drop_stale_cache(
     __file__,
     [
         _HERE,
-        _ROOT / "sim" / "_kernel.py",
+        _ROOT / "sim" / "kernel.py",
         _ROOT / "sim" / "params.py",
-        _ROOT / "control" / "_ekm_compiled.py",
+        _ROOT / "control" / "ekm_kernel.py",
         _ROOT / "control" / "ekm_equations.py",
         _ROOT / "control" / "ekm_params.py",
         *(_ROOT / "robot" / f for f in ("motors.py", "kinematics.py", "ir.py")),

@@ -11,16 +11,16 @@ import pytest
 from cli_helpers import hnav
 
 from hybridnav.control.ekm import EkmModel, EkmSettings
-from hybridnav.experiment.assessment import ReachingMetrics, run_test
-from hybridnav.experiment.backend_trials import (
+from hybridnav.trials.assessment import ReachingMetrics, run_test
+from hybridnav.trials.backend import (
     BackendArena,
     BackendTrainer,
     BackendTrialJob,
     run_backend_trial,
     run_test_on_backend,
 )
-from hybridnav.experiment.protocol import Arena, ProtocolSettings, TrialStreams
-from hybridnav.experiment.trials import start_trial, train_until, training_targets
+from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
+from hybridnav.trials.compiled import start_trial, train_until, training_targets
 from hybridnav.io.ekm_file import read_model
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.sim.kinematic import KinematicBackend

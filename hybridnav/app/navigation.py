@@ -17,12 +17,12 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from hybridnav.errors import EXIT_UNREACHABLE, HybridNavError
-from hybridnav.experiment.build import build_experiment, seed_generators
-from hybridnav.experiment.sweeps import in_sweep, job_errors
+from hybridnav.app.build import build_experiment, seed_generators
+from hybridnav.app.sweeps import in_sweep, job_errors
 from hybridnav.runtime.scheduler import UNREACHABLE
 
 if TYPE_CHECKING:
-    from hybridnav.experiment.run_metrics import RunMetrics
+    from hybridnav.runtime.metrics import RunMetrics
     from hybridnav.signals import FloatArray, Pose
     from hybridnav.world.model import World
 
@@ -49,7 +49,7 @@ def check_reacher_model(cfg: DictConfig) -> None:
 
 def run(cfg: DictConfig) -> RunOutput:
     """One navigation run (``hnav run``): writes ``trajectory.h5`` and ``metrics.json``."""
-    from hybridnav.experiment.run_metrics import run_metrics
+    from hybridnav.runtime.metrics import run_metrics
     from hybridnav.io.files import atomic_write_text
     from hybridnav.io.hdf5 import atomic_h5
     from hybridnav.io.provenance import provenance
@@ -138,7 +138,7 @@ def plan(cfg: DictConfig) -> PlanOutput:
     """The checkpoints ``hnav plan`` prints: the planner on the known world, timed."""
     import time
 
-    from hybridnav.experiment.build import build_robot, build_slot, build_world
+    from hybridnav.app.build import build_robot, build_slot, build_world
     from hybridnav.signals import Pose
 
     world = build_world(cfg)
@@ -204,7 +204,7 @@ def plan_job(cfg: DictConfig) -> None:
 
 def train_job(cfg: DictConfig) -> None:
     """``hnav train`` under Hydra."""
-    from hybridnav.experiment.ekm_tasks import train
+    from hybridnav.app.training import train
 
     with job_errors(cfg):
         path = train(cfg)
@@ -213,7 +213,7 @@ def train_job(cfg: DictConfig) -> None:
 
 def eval_job(cfg: DictConfig) -> None:
     """``hnav eval`` under Hydra."""
-    from hybridnav.experiment.ekm_tasks import evaluate_model
+    from hybridnav.app.training import evaluate_model
 
     with job_errors(cfg):
         path = evaluate_model(cfg)

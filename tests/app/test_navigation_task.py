@@ -7,8 +7,8 @@ import pytest
 import yaml
 
 from hybridnav.errors import HybridNavError
-from hybridnav.experiment.build import build_world, seed_generators
-from hybridnav.experiment.tasks import run
+from hybridnav.app.build import build_world, seed_generators
+from hybridnav.app.navigation import run
 from hybridnav.io.trajectory import read_trajectory
 from hybridnav.runtime.events import EVENT_NAMES, EventKind
 from hybridnav.world.geometry import clearance, inside_solid, solid_geometry

@@ -1,6 +1,6 @@
 """From a composed config to objects, through the plugin registries (no ``_target_``).
 
-Only this module and :mod:`hybridnav.experiment.tasks` see a ``DictConfig``; everything they
+Only this module and :mod:`hybridnav.app.navigation` see a ``DictConfig``; everything they
 build works without Hydra.
 """
 

@@ -1,1 +1,0 @@
-"""Experiments: configs to objects, tasks behind the CLI verbs, metrics."""
