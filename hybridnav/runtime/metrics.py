@@ -66,14 +66,6 @@ class RunMetrics:
         return doc
 
 
-def world_at(world: World, t_ms: int) -> World:
-    """The world after every timed change up to and including ``t_ms``."""
-    for change in world.changes:
-        if change.t_ms <= t_ms:
-            world = world.apply(change)
-    return world
-
-
 def body_clearance_m(
     world: World, t_ms: FloatArray, xy_m: FloatArray, radius_m: float
 ) -> FloatArray:
@@ -87,7 +79,7 @@ def body_clearance_m(
         # one static geometry per stretch between changes; a change at t counts from t on
         rows = (t_ms >= lo) & (t_ms < hi)
         if rows.any():
-            geometry = solid_geometry(world_at(world, int(lo)))
+            geometry = solid_geometry(world.at(int(lo)))
             gap[rows] = clearance(xy_m[rows], geometry)
     for moving in world.moving_obstacles:
         centres = moving.path.position_m(t_ms.astype(np.float64))
@@ -102,7 +94,7 @@ def shortest_reference_m(world: World, radius_m: float) -> float:
 
     from hybridnav.plan.grid import shortest_path_length_m
 
-    final = world_at(world, np.iinfo(np.int64).max)
+    final = world.at(np.iinfo(np.int64).max)
     final = replace(final, moving_obstacles=())
     return float(shortest_path_length_m(final, world.start.xy_m, world.goal_m, radius_m))
 

@@ -192,6 +192,14 @@ class World:
         )
         return replace(self, obstacles=obstacles)
 
+    def at(self, t_ms: float) -> World:
+        """The world after every timed change at or before ``t_ms`` (its changes kept)."""
+        world = self
+        for change in self.changes:
+            if change.t_ms <= t_ms:
+                world = world.apply(change)
+        return world
+
     def fixed_checkpoints(self) -> FloatArray:
         """The world file's checkpoints followed by the goal: ``(K + 1, 2)`` [m]."""
         return np.vstack([self.checkpoints_m.reshape(-1, 2), self.goal_m.reshape(1, 2)])

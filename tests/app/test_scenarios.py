@@ -11,7 +11,7 @@ import pytest
 
 from hybridnav.errors import HybridNavError
 from hybridnav.app.build import build_experiment, build_world
-from hybridnav.runtime.metrics import body_clearance_m, world_at
+from hybridnav.runtime.metrics import body_clearance_m
 from hybridnav.app.navigation import run
 from hybridnav.io.trajectory import read_trajectory
 from hybridnav.resources import data_dir
@@ -121,7 +121,7 @@ def test_body_clearance_sees_static_moving_and_changed_solids() -> None:
     before, after = body_clearance_m(changing, np.array([0, 8192]), in_door, 0.025)
     assert before > 0.02
     assert after == pytest.approx(0.04 - 0.005 - 0.025)
-    assert not world_at(changing, 8192).doorway("lower").is_open
+    assert not changing.at(8192).doorway("lower").is_open
 
 
 def test_unreachable_goal_is_an_outcome_with_the_robot_stopped(
