@@ -33,16 +33,16 @@ import time
 from typing import Any
 
 import numpy as np
-
-from hybridnav.control.ekm import EkmSettings
 import parity
-from hybridnav.trials.backend import BackendArena, BackendTrainer, run_test_on_backend
+
 from hybridnav.app.build import node
-from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
 from hybridnav.app.robustness import RobustnessJob, run_one, scenario_configs
-from hybridnav.trials.compiled import start_trial, train_until, training_targets
+from hybridnav.control.ekm import EkmSettings
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import WheelSpeeds
+from hybridnav.trials.backend import BackendArena, BackendTrainer, run_test_on_backend
+from hybridnav.trials.compiled import start_trial, train_until, training_targets
+from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
 from hybridnav.world.files import load_world, resolve_world
 
 SIMS = ("pybullet", "pybullet_fast", "kinematic")

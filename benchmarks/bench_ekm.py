@@ -22,8 +22,8 @@ import tempfile
 import time
 
 from hybridnav.control.ekm import EkmSettings
+from hybridnav.robot.spec import RobotSpec
 from hybridnav.trials.assessment import evaluation_of, run_test
-from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
 from hybridnav.trials.compiled import (
     TrialJob,
     run_trial,
@@ -33,7 +33,7 @@ from hybridnav.trials.compiled import (
     train_until,
     training_targets,
 )
-from hybridnav.robot.spec import RobotSpec
+from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
 from hybridnav.world.files import load_world, resolve_world
 
 

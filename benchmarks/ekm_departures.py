@@ -20,10 +20,10 @@ from dataclasses import replace
 from typing import Any
 
 from hybridnav.control.ekm import EkmSettings
-from hybridnav.trials.assessment import evaluate
-from hybridnav.trials.protocol import Arena, ProtocolSettings
-from hybridnav.trials.compiled import TrialJob, run_trials
 from hybridnav.robot.spec import RobotSpec
+from hybridnav.trials.assessment import evaluate
+from hybridnav.trials.compiled import TrialJob, run_trials
+from hybridnav.trials.protocol import Arena, ProtocolSettings
 from hybridnav.world.files import load_world, resolve_world
 
 DIRECT = {

@@ -17,7 +17,8 @@ from hybridnav.errors import HybridNavError, reject_unknown_keys
 from hybridnav.io.models import resolve_model
 from hybridnav.plugins import SLOTS
 from hybridnav.robot.spec import RobotSpec
-from hybridnav.runtime.scheduler import Runtime, RuntimeSettings
+from hybridnav.runtime.rules import RuntimeSettings
+from hybridnav.runtime.scheduler import Runtime
 from hybridnav.world.files import load_world, resolve_world
 from hybridnav.world.model import World
 

@@ -16,10 +16,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from hybridnav.errors import EXIT_UNREACHABLE, HybridNavError
 from hybridnav.app.build import build_experiment, seed_generators
 from hybridnav.app.sweeps import in_sweep, job_errors
-from hybridnav.runtime.scheduler import UNREACHABLE
+from hybridnav.errors import EXIT_UNREACHABLE, HybridNavError
+from hybridnav.runtime.rules import UNREACHABLE
 
 if TYPE_CHECKING:
     from hybridnav.runtime.metrics import RunMetrics
@@ -49,11 +49,11 @@ def check_reacher_model(cfg: DictConfig) -> None:
 
 def run(cfg: DictConfig) -> RunOutput:
     """One navigation run (``hnav run``): writes ``trajectory.h5`` and ``metrics.json``."""
-    from hybridnav.runtime.metrics import run_metrics
     from hybridnav.io.files import atomic_write_text
     from hybridnav.io.hdf5 import atomic_h5
     from hybridnav.io.provenance import provenance
     from hybridnav.io.trajectory import SCHEMA, SCHEMA_VERSION, TrajectoryWriter, write_run
+    from hybridnav.runtime.metrics import run_metrics
     from hybridnav.runtime.recorder import Recorder
 
     check_reacher_model(cfg)

@@ -29,8 +29,8 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from hybridnav.errors import HybridNavError, check_number
 from hybridnav.app.build import check_seed
+from hybridnav.errors import HybridNavError, check_number
 from hybridnav.io.files import read_json_object
 from hybridnav.resources import data_dir
 

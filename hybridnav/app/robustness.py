@@ -21,11 +21,11 @@ from typing import Any
 import numpy as np
 from omegaconf import OmegaConf
 
-from hybridnav.errors import HybridNavError, check_number
 from hybridnav.app.build import build_experiment, seed_generators
-from hybridnav.trials.protocol import parallel_map
-from hybridnav.runtime.metrics import run_metrics
+from hybridnav.errors import HybridNavError, check_number
 from hybridnav.progress import counter, progress_display
+from hybridnav.runtime.metrics import run_metrics
+from hybridnav.trials.protocol import parallel_map
 from hybridnav.world.geometry import clearance, solid_geometry
 from hybridnav.world.model import CircularPath, World
 
@@ -286,8 +286,8 @@ def scenario_configs(
     """Compose ``run`` with each scenario (an ``experiment`` name) and the same overrides."""
     from hydra import compose, initialize_config_dir
 
-    from hybridnav.app.overrides import check_overrides
     from hybridnav.app.navigation import check_reacher_model
+    from hybridnav.app.overrides import check_overrides
     from hybridnav.resources import data_dir
 
     if not scenarios:

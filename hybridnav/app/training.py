@@ -18,15 +18,6 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from hybridnav.control.ekm import EkmModel, EkmSettings
-from hybridnav.errors import HybridNavError
-from hybridnav.trials.assessment import Evaluation, ReachingMetrics, evaluate, evaluation_of
-from hybridnav.trials.backend import (
-    BackendArena,
-    BackendTrialJob,
-    evaluate_on_backend,
-    run_backend_trials,
-)
 from hybridnav.app.build import (
     build_robot,
     build_settings,
@@ -36,11 +27,20 @@ from hybridnav.app.build import (
     models_dir,
     node,
 )
-from hybridnav.trials.protocol import Arena, ProtocolSettings
-from hybridnav.trials.compiled import TrialJob, TrialOutcome, run_trials
+from hybridnav.control.ekm import EkmModel, EkmSettings
+from hybridnav.errors import HybridNavError
 from hybridnav.io.models import check_name, check_name_free, keep_model, resolve_model
 from hybridnav.progress import progress_display
 from hybridnav.robot.spec import RobotSpec
+from hybridnav.trials.assessment import Evaluation, ReachingMetrics, evaluate, evaluation_of
+from hybridnav.trials.backend import (
+    BackendArena,
+    BackendTrialJob,
+    evaluate_on_backend,
+    run_backend_trials,
+)
+from hybridnav.trials.compiled import TrialJob, TrialOutcome, run_trials
+from hybridnav.trials.protocol import Arena, ProtocolSettings
 from hybridnav.world.model import World
 
 METRICS_SCHEMA = "hybridnav.metrics"

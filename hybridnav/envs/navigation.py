@@ -5,7 +5,7 @@ The planner, the simulator backend and the runtime's rules are the ones ``hnav r
 after every world change that alters what it knows, and when the robot stops closing in on its
 checkpoint; a checkpoint is passed within ``runtime.checkpoint_tolerance_m`` and the goal
 within ``runtime.goal_tolerance_m``, judged on the sensed u_p (the runtime's own
-:func:`~hybridnav.runtime.scheduler.sense_active_checkpoint`).  The policy sees what the
+:class:`~hybridnav.runtime.rules.RunRules` that ``hnav run`` follows).  The policy sees what the
 paper's two reactive modules see, u_o and u_p, and sends the motor command c (Fig. 1).
 
 Spaces (float32):
@@ -37,25 +37,21 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
 
-from hybridnav.errors import HybridNavError, check_number
 from hybridnav.app.build import build_experiment
+from hybridnav.errors import HybridNavError, check_number
 from hybridnav.robot.sensing import sense_checkpoint
-from hybridnav.runtime.scheduler import (
-    COLLIDED,
+from hybridnav.runtime.rules import (
     PLAN_NO_PROGRESS,
     PLAN_START,
     PLAN_WORLD_CHANGE,
     REACHED,
     TIMEOUT,
     UNREACHABLE,
-    Plan,
-    ProgressWatch,
-    known_solids_differ,
-    sense_active_checkpoint,
+    RunRules,
 )
 from hybridnav.signals import Checkpoints, Observation, Pose, SensoryInput, WheelSpeeds
 from hybridnav.world.files import resolve_world
-from hybridnav.world.model import World, WorldChange
+from hybridnav.world.model import WorldChange
 
 ObsArray = npt.NDArray[np.float32]
 D_MARGIN = 1.1
@@ -74,22 +70,22 @@ class _Episode:
     """What changes during an episode (the env's other attributes are fixed at construction)."""
 
     obs: Observation
-    world: World
+    rules: RunRules
     pending: list[WorldChange]
-    sense_rng: np.random.Generator
-    progress: ProgressWatch
-    plans: list[Plan]
     u_p: SensoryInput
-    index: int = 0
-    checkpoints_reached: int = 0
-    contacts: int = 0
-    in_contact: bool = False
     outcome: str | None = None
 
     @property
+    def index(self) -> int:
+        """The active checkpoint's index in :attr:`checkpoints`."""
+        return 0 if self.rules.outcome == UNREACHABLE else self.rules.checkpoint_index
+
+    @property
     def checkpoints(self) -> Checkpoints:
-        """The plan in force."""
-        return self.plans[-1].checkpoints_m
+        """The points the observation steers by: the plan in force, or the goal if none."""
+        if self.rules.outcome == UNREACHABLE:
+            return self.rules.world.goal_m.reshape(1, 2)
+        return self.rules.checkpoints
 
 
 class NavigationEnv(gym.Env[ObsArray, ObsArray]):
@@ -150,6 +146,13 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
         self.initial_world = experiment.world
         self.sim = self.runtime.sim
         self.settings = self.runtime.settings
+        for key in ("learn", "checkpoint_step_cap"):
+            if getattr(self.settings, key):
+                # both are rules of the target reacher's tick, which the policy replaces
+                raise HybridNavError(
+                    f"runtime.{key}: the environment's policy replaces the target reacher, "
+                    "whose tick this rule belongs to; leave it at its default"
+                )
         self.step_ms = self._checked_step_ms(step_ms)
         self.horizon_ms = self._checked_horizon_ms(horizon_ms)
 
@@ -201,8 +204,8 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
         sim_rng, sense_rng = self.np_random.spawn(2)
         world = self.initial_world
         obs = self.sim.reset(world, self.robot, world.start, sim_rng)
-        progress = ProgressWatch(self.settings.no_progress_ms, self.settings.progress_m)
-        ep = _Episode(obs, world, list(world.changes), sense_rng, progress, [], SensoryInput(0, 0))
+        rules = RunRules(self.runtime.planner, self.robot, self.settings, world, sense_rng)
+        ep = _Episode(obs, rules, list(world.changes), SensoryInput(0, 0))
         self._episode = ep
         # the runtime's order at one instant: world changes, then the planner
         while ep.pending and ep.pending[0].t_ms == 0:
@@ -240,7 +243,7 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
             reward += self.progress_reward_per_m * (before_m - after_m)
             if goal:
                 reward += self.goal_bonus
-            elif ep.progress.stalled(ep.u_p.d_m, ep.obs.t_ms):
+            elif ep.rules.stalled(ep.u_p.d_m, ep.obs.t_ms):
                 # the runtime's no-progress replan; the observation shows the new plan
                 self._plan(ep, PLAN_NO_PROGRESS)
                 if ep.outcome is None:
@@ -260,7 +263,9 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
         from hybridnav.envs.render import draw_frame
 
         ep = self._episode
-        return draw_frame(ep.world, ep.obs.pose, ep.checkpoints[ep.index :], self.robot.radius_m)
+        return draw_frame(
+            ep.rules.world, ep.obs.pose, ep.checkpoints[ep.index :], self.robot.radius_m
+        )
 
     def close(self) -> None:
         """Release the simulator backend (pybullet's client); calling it twice is harmless."""
@@ -283,13 +288,11 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
         contact = False
         while ep.obs.t_ms < end_ms and ep.outcome is None:
             until_ms = min(ep.pending[0].t_ms, end_ms) if ep.pending else end_ms
+            before = ep.obs.pose
             ep.obs = self.sim.advance(until_ms - ep.obs.t_ms, command)
             contact |= ep.obs.contact
-            if ep.obs.contact and not ep.in_contact:
-                ep.contacts += 1
-                if self.settings.stop_on_contact:
-                    ep.outcome = COLLIDED
-            ep.in_contact = ep.obs.contact
+            ep.rules.moved(before, ep.obs)
+            ep.outcome = ep.rules.outcome
             # as in the runtime, a change that alters the known world is planned around at
             # once, from where the robot is when it happens
             replan = False
@@ -300,38 +303,25 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
         return contact
 
     def _apply_change(self, ep: _Episode, change: WorldChange) -> bool:
-        """Apply ``change`` to the backend and the world; whether the planner must know."""
+        """Apply ``change`` to the backend and the rules' world; whether the planner must know."""
         self.sim.apply(change)
-        known_before = ep.world.known()
-        ep.world = ep.world.apply(change)
-        return known_solids_differ(known_before, ep.world.known())
+        return ep.rules.world_changed(change)
 
     def _plan(self, ep: _Episode, reason: str) -> None:
-        planned = self.runtime.planner.plan(ep.world.known(), ep.obs.pose, ep.world.goal_m)
-        checkpoints = np.asarray(planned, dtype=np.float64).reshape(-1, 2)
-        if not len(checkpoints):
-            # no way to the goal: steer the observation at the goal itself and end the episode
-            ep.outcome = UNREACHABLE
-            checkpoints = ep.world.goal_m.reshape(1, 2)
-        unchanged = bool(ep.plans) and np.array_equal(ep.plans[-1].checkpoints_m, checkpoints)
-        ep.plans.append(Plan(ep.obs.t_ms, checkpoints, reason))
-        if not unchanged:
-            ep.index = 0
-            ep.progress.restart(ep.obs.t_ms)
+        ep.rules.plan(ep.obs.pose, ep.obs.t_ms, reason)
+        ep.outcome = ep.rules.outcome
         if ep.outcome == UNREACHABLE:
+            # no way to the goal: steer the observation at the goal itself and end the episode
             ep.u_p = sense_checkpoint(
-                ep.obs.pose, checkpoints[0], self.robot, ep.sense_rng.standard_normal(2)
+                ep.obs.pose, ep.checkpoints[0], self.robot, ep.rules.sense_rng.standard_normal(2)
             )
 
     def _sense(self, ep: _Episode) -> bool:
-        """Sense the active checkpoint, passing those reached; whether the goal is reached."""
-        active = sense_active_checkpoint(
-            ep.checkpoints, ep.index, ep.obs.pose, self.robot, self.settings, ep.sense_rng
-        )
-        if active.passed:
-            ep.progress.restart(ep.obs.t_ms)
-        ep.checkpoints_reached += active.passed
-        ep.index = active.index
+        """Sense the active checkpoint, passing those reached; whether the goal is reached.
+
+        The episode ends at the goal: the policy, not the runtime, stops the wheels.
+        """
+        active = ep.rules.sense(ep.obs.pose, ep.obs.t_ms)
         ep.u_p = active.u_p
         if active.goal_reached:
             ep.outcome = REACHED
@@ -357,7 +347,7 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
             "pose": np.array([pose.x_m, pose.y_m, pose.heading_rad]),
             "checkpoint_index": ep.index,
             "checkpoints_m": ep.checkpoints.copy(),
-            "checkpoints_reached": ep.checkpoints_reached,
-            "contacts": ep.contacts,
-            "replans": len(ep.plans) - 1,
+            "checkpoints_reached": ep.rules.checkpoints_reached,
+            "contacts": ep.rules.contacts,
+            "replans": ep.rules.replans,
         }

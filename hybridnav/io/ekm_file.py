@@ -34,8 +34,8 @@ from hybridnav.io.hdf5 import atomic_h5, open_checked, read_attr, read_dataset
 
 if TYPE_CHECKING:
     from hybridnav.trials.assessment import ReachingMetrics
-    from hybridnav.trials.protocol import Arena, TrialStreams
     from hybridnav.trials.compiled import TrialState
+    from hybridnav.trials.protocol import Arena, TrialStreams
 
 SCHEMA = "hybridnav.ekm"
 SCHEMA_VERSION = 1

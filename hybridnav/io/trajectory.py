@@ -27,7 +27,8 @@ from hybridnav.errors import HybridNavError
 from hybridnav.io.hdf5 import append_rows, create_appendable, open_checked, read_attr, read_dataset
 from hybridnav.runtime.events import EVENT_NAMES
 from hybridnav.runtime.recorder import EventBlock
-from hybridnav.runtime.scheduler import Plan, RunResult
+from hybridnav.runtime.rules import Plan
+from hybridnav.runtime.scheduler import RunResult
 from hybridnav.world.files import world_from_text
 from hybridnav.world.model import World
 

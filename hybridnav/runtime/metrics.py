@@ -13,7 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from hybridnav.runtime.scheduler import REACHED, RunResult
+from hybridnav.runtime.rules import REACHED
+from hybridnav.runtime.scheduler import RunResult
 from hybridnav.signals import FloatArray
 from hybridnav.world.geometry import clearance, solid_geometry
 from hybridnav.world.model import World

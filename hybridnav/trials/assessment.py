@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hybridnav.control.ekm import EkmModel
+from hybridnav.signals import FloatArray
 from hybridnav.trials.protocol import (
     Arena,
     ProtocolSettings,
@@ -16,7 +17,6 @@ from hybridnav.trials.protocol import (
     disc_targets,
     parallel_map,
 )
-from hybridnav.signals import FloatArray
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -32,21 +32,6 @@ from typing import Any
 import numpy as np
 
 from hybridnav.control.ekm import EkmModel, EKMReacher, EkmSettings
-from hybridnav.trials.assessment import (
-    Evaluation,
-    ReachingMetrics,
-    TargetOutcomes,
-    evaluation_of,
-    tested,
-    trial_test_inputs,
-)
-from hybridnav.trials.protocol import (
-    Arena,
-    ProtocolSettings,
-    TrialStreams,
-    parallel_map,
-)
-from hybridnav.trials.compiled import TrialOutcome, training_targets
 from hybridnav.protocols import SimBackend
 from hybridnav.robot.sensing import sense_checkpoint
 from hybridnav.robot.spec import RobotSpec
@@ -56,6 +41,21 @@ from hybridnav.signals import (
     Pose,
     WheelSpeeds,
     egocentric,
+)
+from hybridnav.trials.assessment import (
+    Evaluation,
+    ReachingMetrics,
+    TargetOutcomes,
+    evaluation_of,
+    tested,
+    trial_test_inputs,
+)
+from hybridnav.trials.compiled import TrialOutcome, training_targets
+from hybridnav.trials.protocol import (
+    Arena,
+    ProtocolSettings,
+    TrialStreams,
+    parallel_map,
 )
 from hybridnav.world.model import World
 

@@ -9,6 +9,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hybridnav.control.ekm import EkmModel, EkmSettings
+from hybridnav.protocols import SimBackend
+from hybridnav.robot.spec import RobotSpec
+from hybridnav.runtime.scheduler import RunResult
+from hybridnav.signals import FloatArray, Pose
+from hybridnav.sim.noise import NoiseRows
 from hybridnav.trials.assessment import (
     ReachingMetrics,
     TargetOutcomes,
@@ -23,11 +28,6 @@ from hybridnav.trials.protocol import (
     disc_targets,
     parallel_map,
 )
-from hybridnav.protocols import SimBackend
-from hybridnav.robot.spec import RobotSpec
-from hybridnav.runtime.scheduler import RunResult
-from hybridnav.signals import FloatArray, Pose
-from hybridnav.sim.noise import NoiseRows
 from hybridnav.world.model import World
 
 
@@ -308,7 +308,8 @@ def train_in_runtime(
     from hybridnav.control.avoid import NoAvoider
     from hybridnav.control.ekm import EKMReacher
     from hybridnav.control.fusion import WeightedFusion
-    from hybridnav.runtime.scheduler import Runtime, RuntimeSettings
+    from hybridnav.runtime.rules import RuntimeSettings
+    from hybridnav.runtime.scheduler import Runtime
     from hybridnav.sim.kinematic import KinematicBackend
 
     runtime = Runtime(

@@ -10,15 +10,15 @@ from hybridnav.control.classic import ClassicReacher
 from hybridnav.control.fusion import WeightedFusion
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.runtime.events import EventKind
-from hybridnav.runtime.scheduler import (
+from hybridnav.runtime.rules import (
     COLLIDED,
     PLAN_NO_PROGRESS,
     PLAN_START,
     PLAN_WORLD_CHANGE,
     UNREACHABLE,
-    Runtime,
     RuntimeSettings,
 )
+from hybridnav.runtime.scheduler import Runtime
 from hybridnav.signals import Pose, WheelSpeeds
 from hybridnav.sim.kinematic import KinematicBackend
 from hybridnav.world.geometry import box_polygon

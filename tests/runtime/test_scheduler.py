@@ -16,7 +16,8 @@ from hybridnav.plan.waypoints import WaypointsPlanner
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.runtime.events import EventKind
 from hybridnav.runtime.recorder import EventBlock, Recorder
-from hybridnav.runtime.scheduler import REACHED, TIMEOUT, Runtime, RuntimeSettings
+from hybridnav.runtime.rules import REACHED, TIMEOUT, RuntimeSettings
+from hybridnav.runtime.scheduler import Runtime
 from hybridnav.signals import FloatArray, Pose, SensoryInput, WheelSpeeds, egocentric
 from hybridnav.sim.kinematic import KinematicBackend
 from hybridnav.world.files import load_world, resolve_world

@@ -20,9 +20,10 @@ import pytest
 pytest.importorskip("pybullet")
 
 import parity
+
 from hybridnav.protocols import SimBackend
 from hybridnav.robot.spec import RobotSpec
-from hybridnav.runtime.scheduler import REACHED, RuntimeSettings
+from hybridnav.runtime.rules import REACHED, RuntimeSettings
 from hybridnav.sim.contract import check_backend
 from hybridnav.sim.kinematic import KinematicBackend
 from hybridnav.world.files import load_world, resolve_world
