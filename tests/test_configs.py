@@ -7,7 +7,6 @@ from pathlib import Path
 import pytest
 import yaml
 
-from hybridnav.errors import HybridNavError
 from hybridnav.app.build import (
     build_experiment,
     build_robot,
@@ -15,6 +14,7 @@ from hybridnav.app.build import (
     build_slot,
     node,
 )
+from hybridnav.errors import HybridNavError
 from hybridnav.plugins import SLOTS, Registry, constructor_parameters
 from hybridnav.protocols import Fusion, ObstacleAvoider, Planner, SimBackend, TargetReacher
 from hybridnav.resources import data_dir

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import yaml
 
-from hybridnav.errors import HybridNavError
 from hybridnav.app.build import build_world, seed_generators
 from hybridnav.app.navigation import run
+from hybridnav.errors import HybridNavError
 from hybridnav.io.trajectory import read_trajectory
 from hybridnav.runtime.events import EVENT_NAMES, EventKind
 from hybridnav.world.geometry import clearance, inside_solid, solid_geometry

@@ -12,8 +12,8 @@ import pytest
 import yaml
 from cli_helpers import hnav
 
-from hybridnav.errors import HybridNavError
 from hybridnav.app.report import collect, jobs_csv, markdown, write_report
+from hybridnav.errors import HybridNavError
 
 # (gamma_d, seed) -> E [m]; job 5 (gamma_d 1500, seed 2) fails
 E_M = {(500, 0): 0.004, (500, 1): 0.006, (500, 2): 0.011, (1500, 0): 0.002, (1500, 1): 0.003}

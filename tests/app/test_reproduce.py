@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 from cli_helpers import hnav
 
-from hybridnav.errors import HybridNavError
 from hybridnav.app.reproduce import (
     PAPER_FIGURES,
     comparison_rows,
     stable_step,
 )
+from hybridnav.errors import HybridNavError
 
 FIGURES = (
     "fig4_positioning_error",

@@ -7,8 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from hybridnav.errors import HybridNavError
 from hybridnav.app.robustness import markdown_table, perturb_world, summarise, sweep_jobs
+from hybridnav.errors import HybridNavError
 from hybridnav.world.files import load_world, resolve_world
 from hybridnav.world.geometry import clearance, solid_geometry
 

@@ -9,12 +9,12 @@ import h5py
 import numpy as np
 import pytest
 
-from hybridnav.errors import HybridNavError
 from hybridnav.app.build import build_experiment, build_world
-from hybridnav.runtime.metrics import body_clearance_m
 from hybridnav.app.navigation import run
+from hybridnav.errors import HybridNavError
 from hybridnav.io.trajectory import read_trajectory
 from hybridnav.resources import data_dir
+from hybridnav.runtime.metrics import body_clearance_m
 from hybridnav.world.files import load_world, resolve_world
 
 SCENARIOS = sorted(p.stem for p in data_dir("conf").joinpath("experiment").glob("*.yaml"))

@@ -12,7 +12,6 @@ import pytest
 import yaml
 from cli_helpers import hnav
 
-from hybridnav.errors import HybridNavError
 from hybridnav.app import sweeps
 from hybridnav.app.sweeps import (
     STATUS_FILE,
@@ -21,6 +20,7 @@ from hybridnav.app.sweeps import (
     job_errors,
     worker_count,
 )
+from hybridnav.errors import HybridNavError
 
 RUN = ("run", "-m", "world=three_rooms", "reacher=classic", "debug=smoke")
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
 
-from hybridnav.errors import HybridNavError
+from hybridnav.app.figures import draw_figures
 from hybridnav.app.training import (
     _fingerprint,
     build_arena,
@@ -21,10 +21,10 @@ from hybridnav.app.training import (
     evaluate_model,
     train,
 )
-from hybridnav.app.figures import draw_figures
-from hybridnav.trials.compiled import TrialJob, run_trial
+from hybridnav.errors import HybridNavError
 from hybridnav.io.ekm_file import ModelFile, read_model
 from hybridnav.resources import data_dir
+from hybridnav.trials.compiled import TrialJob, run_trial
 
 TINY = (
     "protocol=smoke",

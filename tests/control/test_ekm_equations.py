@@ -14,7 +14,6 @@ import math
 import numpy as np
 import pytest
 
-from hybridnav.control.ekm_kernel import ekm_command, ekm_learn
 from hybridnav.control.ekm_equations import (
     FALLBACK_BEARING,
     FALLBACK_PAPER,
@@ -39,6 +38,7 @@ from hybridnav.control.ekm_equations import (
     weighted_distance,
     winner,
 )
+from hybridnav.control.ekm_kernel import ekm_command, ekm_learn
 from hybridnav.control.ekm_params import (
     DIRECT,
     E_ANNEAL_STEPS,

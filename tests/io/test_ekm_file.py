@@ -13,9 +13,6 @@ import pytest
 
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.errors import HybridNavError
-from hybridnav.trials.assessment import ReachingMetrics, run_test
-from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
-from hybridnav.trials.compiled import start_trial, train_until, training_targets
 from hybridnav.io.ekm_file import (
     Curve,
     read_checkpoint,
@@ -26,6 +23,9 @@ from hybridnav.io.ekm_file import (
 from hybridnav.io.files import atomic_write_text
 from hybridnav.io.provenance import provenance
 from hybridnav.robot.spec import RobotSpec
+from hybridnav.trials.assessment import ReachingMetrics, run_test
+from hybridnav.trials.compiled import start_trial, train_until, training_targets
+from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
 from hybridnav.world.files import load_world, resolve_world
 
 PROV = provenance("cfg: 1\n", 3)

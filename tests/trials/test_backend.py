@@ -11,6 +11,9 @@ import pytest
 from cli_helpers import hnav
 
 from hybridnav.control.ekm import EkmModel, EkmSettings
+from hybridnav.io.ekm_file import read_model
+from hybridnav.robot.spec import RobotSpec
+from hybridnav.sim.kinematic import KinematicBackend
 from hybridnav.trials.assessment import ReachingMetrics, run_test
 from hybridnav.trials.backend import (
     BackendArena,
@@ -19,11 +22,8 @@ from hybridnav.trials.backend import (
     run_backend_trial,
     run_test_on_backend,
 )
-from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
 from hybridnav.trials.compiled import start_trial, train_until, training_targets
-from hybridnav.io.ekm_file import read_model
-from hybridnav.robot.spec import RobotSpec
-from hybridnav.sim.kinematic import KinematicBackend
+from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
 from hybridnav.world.files import load_world, resolve_world
 from hybridnav.world.model import World
 

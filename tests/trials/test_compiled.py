@@ -10,8 +10,9 @@ import pytest
 
 from hybridnav.control.ekm import EkmSettings
 from hybridnav.errors import HybridNavError
+from hybridnav.robot.spec import RobotSpec
+from hybridnav.runtime.events import EventKind
 from hybridnav.trials.assessment import ReachingMetrics, run_test
-from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
 from hybridnav.trials.compiled import (
     TrialJob,
     run_trial,
@@ -21,8 +22,7 @@ from hybridnav.trials.compiled import (
     train_until,
     training_targets,
 )
-from hybridnav.robot.spec import RobotSpec
-from hybridnav.runtime.events import EventKind
+from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
 from hybridnav.world.files import load_world, resolve_world
 
 
