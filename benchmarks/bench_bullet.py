@@ -12,7 +12,7 @@ scene building excluded:
 * ``raw_advance.<sim>``: a bare loop of ``sim.advance(128, command)``, the command changing
   every 8 calls, in open_field;
 * ``ekm_training.<sim>.*``: EKM training on a pybullet preset as ``hnav train sim=<sim>``
-  runs it (:class:`~hybridnav.trials.backend.BackendTrainer`) for
+  runs it (:class:`~hybridnav.trials.backend.BackendEngine`) for
   ``--train-steps`` steps and one §3.1 test, extrapolated (linearly: stated as such) to the
   §3.1 trial of 100,000 steps and 11 tests, next to the compiled kinematic loop's trial;
 * with ``--parity``: one line per parity row (``benchmarks/parity.py``), the open-loop
@@ -37,12 +37,13 @@ import parity
 
 from hybridnav.app.build import node
 from hybridnav.app.robustness import RobustnessJob, run_one, scenario_configs
-from hybridnav.control.ekm import EkmSettings
+from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import WheelSpeeds
-from hybridnav.trials.backend import BackendArena, BackendTrainer, run_test_on_backend
-from hybridnav.trials.compiled import start_trial, train_until, training_targets
-from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
+from hybridnav.trials.arena import Arena
+from hybridnav.trials.backend import OnBackend, run_test_on_backend
+from hybridnav.trials.compiled import start_trial, train_until
+from hybridnav.trials.protocol import ProtocolSettings, TrialStreams, training_targets
 from hybridnav.world.files import load_world, resolve_world
 
 SIMS = ("pybullet", "pybullet_fast", "kinematic")
@@ -108,26 +109,26 @@ def raw_advance(sim: str, calls: int, repeats: int) -> None:
 
 
 def backend_training(sim: str, steps: int) -> None:
-    """What ``hnav train sim=<sim>`` runs per trial: the :class:`BackendTrainer` for ``steps``
+    """What ``hnav train sim=<sim>`` runs per trial: the backend engine for ``steps``
     steps, one §3.1 test, and both extrapolated to a 100,000-step trial with its 11 tests."""
     world = load_world(resolve_world("open_field"))
     robot = RobotSpec()
     params = node(parity.compose_config(f"sim={sim}"), "sim")
-    backend = parity.sim_backend(sim)
-    arena = Arena.of(robot, world, backend.substep_ms, "slide", 1024, 128)
+    arena = Arena.of(robot, world, int(params["substep_ms"]), "slide", 1024, 128)
     protocol = ProtocolSettings(n_trials=1, train_steps=steps)
     streams = TrialStreams.of(0, 0)
-    model = start_trial(EkmSettings(), arena, streams).model
-    trainer = BackendTrainer(model, backend, robot, world, protocol, streams, 128, 8)
+    model = EkmModel.initial(EkmSettings(), streams.generator("init"))
+    testbed = OnBackend(params, robot, world, arena)
+    engine = testbed.engine(model, protocol, streams)
     try:
-        trainer.train_until(2)  # warm-up
+        engine.train_until(2)  # warm-up: builds the backend and its scene
         start = time.perf_counter()
-        trainer.train_until(2 + steps)
+        engine.train_until(2 + steps)
         train_s = time.perf_counter() - start
     finally:
-        trainer.close()
+        engine.close()
     start = time.perf_counter()
-    run_test_on_backend(model, BackendArena(params, robot, world, arena), protocol, streams)
+    run_test_on_backend(model, testbed, protocol, streams)
     test_s = time.perf_counter() - start
     emit(
         f"ekm_training.{sim}.{steps}_steps",
@@ -155,8 +156,9 @@ def compiled_training(steps: int) -> None:
     protocol = ProtocolSettings(n_trials=1, train_steps=steps)
     streams = TrialStreams.of(0, 0)
     targets = training_targets(streams, protocol)
-    train_until(start_trial(EkmSettings(), arena, streams), 10, targets, arena, protocol)
-    trial = start_trial(EkmSettings(), arena, streams)
+    fresh = EkmModel.initial(EkmSettings(), streams.generator("init"))
+    train_until(start_trial(fresh.copy(), arena, streams), 10, targets, arena, protocol)
+    trial = start_trial(fresh, arena, streams)
     start = time.perf_counter()
     train_until(trial, steps, targets, arena, protocol)
     wall_s = time.perf_counter() - start

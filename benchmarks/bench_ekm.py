@@ -21,19 +21,14 @@ import sys
 import tempfile
 import time
 
-from hybridnav.control.ekm import EkmSettings
+from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.robot.spec import RobotSpec
-from hybridnav.trials.assessment import evaluation_of, run_test
-from hybridnav.trials.compiled import (
-    TrialJob,
-    run_trial,
-    run_trials,
-    start_trial,
-    train_in_runtime,
-    train_until,
-    training_targets,
-)
-from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
+from hybridnav.trials.arena import Arena
+from hybridnav.trials.assessment import evaluation_of
+from hybridnav.trials.backend import train_in_runtime
+from hybridnav.trials.compiled import CompiledKinematic, run_test, start_trial, train_until
+from hybridnav.trials.engine import TrialJob, run_trial, run_trials
+from hybridnav.trials.protocol import ProtocolSettings, TrialStreams, training_targets
 from hybridnav.world.files import load_world, resolve_world
 
 
@@ -45,20 +40,24 @@ def arena() -> Arena:
     return Arena.of(RobotSpec(), load_world(resolve_world("open_field")), 8, "slide", 1024, 128)
 
 
+def fresh(settings: EkmSettings, streams: TrialStreams) -> EkmModel:
+    return EkmModel.initial(settings, streams.generator("init"))
+
+
 def single_trial(mapping: str, steps: int) -> None:
     protocol = ProtocolSettings(n_trials=1, train_steps=steps)
     settings = EkmSettings() if mapping == "indirect" else DIRECT
     streams = TrialStreams.of(0, 0)
-    trial = start_trial(settings, arena(), streams)
+    trial = start_trial(fresh(settings, streams), arena(), streams)
     targets = training_targets(streams, protocol)
     train_until(trial, 10, targets, arena(), protocol)  # loads the compiled code
     run_test(trial.model, arena(), ProtocolSettings(test_targets=1), streams)
-    trial = start_trial(settings, arena(), streams)
+    trial = start_trial(fresh(settings, streams), arena(), streams)
     start = time.perf_counter()
     train_until(trial, steps, targets, arena(), protocol)
     emit(f"train_trial_{mapping}_{steps}_steps", time.perf_counter() - start, "s", cores=1)
     start = time.perf_counter()
-    run_trial(TrialJob(settings, arena(), protocol, seed=0, trial=0))
+    run_trial(TrialJob(CompiledKinematic(arena()), settings, protocol, seed=0, trial=0))
     emit(f"train_trial_{mapping}_{steps}_steps_with_tests", time.perf_counter() - start, "s")
 
 
@@ -67,7 +66,7 @@ def runtime_training(steps: int) -> None:
     world = load_world(resolve_world("open_field"))
     protocol = ProtocolSettings(n_trials=1, train_steps=steps)
     streams = TrialStreams.of(0, 0)
-    model = start_trial(EkmSettings(), arena(), streams).model
+    model = fresh(EkmSettings(), streams)
     start = time.perf_counter()
     train_in_runtime(model, RobotSpec(), world, protocol, streams, steps)
     per_step = (time.perf_counter() - start) / steps
@@ -88,7 +87,7 @@ def whole_protocol(steps: int) -> float:
     protocol = ProtocolSettings(train_steps=steps)
     start = time.perf_counter()
     jobs = [
-        TrialJob(settings, arena(), protocol, 0, r, final_evaluation=True)
+        TrialJob(CompiledKinematic(arena()), settings, protocol, 0, r, final_evaluation=True)
         for settings in (EkmSettings(), DIRECT)
         for r in range(protocol.n_trials)
     ]
@@ -110,17 +109,15 @@ def in_fresh_cache(code: str) -> float:
 
 COMPILE_ONLY = """
 from hybridnav.control.ekm import EkmSettings
-from hybridnav.trials.assessment import run_test
-from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
-from hybridnav.trials.compiled import TrialJob, run_trial, start_trial
+from hybridnav.trials.arena import Arena
+from hybridnav.trials.compiled import CompiledKinematic
+from hybridnav.trials.engine import TrialJob, run_trial
+from hybridnav.trials.protocol import ProtocolSettings
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.world.files import load_world, resolve_world
 arena = Arena.of(RobotSpec(), load_world(resolve_world("open_field")), 8, "slide", 1024, 128)
 protocol = ProtocolSettings(n_trials=1, train_steps=2, test_targets=1, test_step_cap=1)
-run_trial(TrialJob(EkmSettings(), arena, protocol, 0, 0))
-for reacher in ("oracle", "oracle_forward"):
-    run_test(start_trial(EkmSettings(), arena, TrialStreams.of(0, 0)).model, arena, protocol,
-             TrialStreams.of(0, 0), reacher)
+run_trial(TrialJob(CompiledKinematic(arena), EkmSettings(), protocol, 0, 0, final_evaluation=True))
 """
 
 

@@ -21,9 +21,10 @@ from typing import Any
 
 from hybridnav.control.ekm import EkmSettings
 from hybridnav.robot.spec import RobotSpec
-from hybridnav.trials.assessment import evaluate
-from hybridnav.trials.compiled import TrialJob, run_trials
-from hybridnav.trials.protocol import Arena, ProtocolSettings
+from hybridnav.trials.arena import Arena
+from hybridnav.trials.compiled import CompiledKinematic
+from hybridnav.trials.engine import TrialJob, evaluate, run_trials
+from hybridnav.trials.protocol import ProtocolSettings
 from hybridnav.world.files import load_world, resolve_world
 
 DIRECT = {
@@ -68,10 +69,11 @@ def measure(name: str, ekm: dict[str, Any], protocol: dict[str, Any], steps: int
     rules = replace(ProtocolSettings(train_steps=steps), **protocol)
     arena = Arena.of(RobotSpec(), load_world(resolve_world("open_field")), 8, "slide", 1024, 128)
     start = time.perf_counter()
-    jobs = [TrialJob(settings, arena, rules, 0, r) for r in range(rules.n_trials)]
+    testbed = CompiledKinematic(arena)
+    jobs = [TrialJob(testbed, settings, rules, 0, r) for r in range(rules.n_trials)]
     with contextlib.redirect_stdout(io.StringIO()):
         outcomes = run_trials(jobs, rules.n_workers())
-    ev = evaluate([o.model for o in outcomes], arena, rules, 0)
+    ev = evaluate([o.model for o in outcomes], testbed, rules, 0)
     eps = rules.epsilons_m
     k5, k25 = eps.index(0.005), eps.index(0.025)
     m, o = ev.pooled, ev.oracle

@@ -32,15 +32,12 @@ from hybridnav.errors import HybridNavError
 from hybridnav.io.models import check_name, check_name_free, keep_model, resolve_model
 from hybridnav.progress import progress_display
 from hybridnav.robot.spec import RobotSpec
-from hybridnav.trials.assessment import Evaluation, ReachingMetrics, evaluate, evaluation_of
-from hybridnav.trials.backend import (
-    BackendArena,
-    BackendTrialJob,
-    evaluate_on_backend,
-    run_backend_trials,
-)
-from hybridnav.trials.compiled import TrialJob, TrialOutcome, run_trials
-from hybridnav.trials.protocol import Arena, ProtocolSettings
+from hybridnav.trials.arena import Arena
+from hybridnav.trials.assessment import Evaluation, ReachingMetrics, evaluation_of
+from hybridnav.trials.backend import OnBackend, refuse_resume
+from hybridnav.trials.compiled import CompiledKinematic
+from hybridnav.trials.engine import Testbed, TrialJob, TrialOutcome, evaluate, run_trials
+from hybridnav.trials.protocol import ProtocolSettings
 from hybridnav.world.model import World
 
 METRICS_SCHEMA = "hybridnav.metrics"
@@ -65,16 +62,12 @@ def build_ekm_settings(cfg: DictConfig) -> EkmSettings:
     return EkmSettings.from_mapping({k: v for k, v in params.items() if k not in _MODEL_KEYS})
 
 
-def build_arena(cfg: DictConfig) -> Arena:
-    """Robot and training world packed for the compiled trial loops (the kinematic model).
+def _arena_of(cfg: DictConfig, robot: RobotSpec, world: World) -> Arena:
+    """Robot and training world packed for the compiled loops (the kinematic model).
 
     On another backend the arena still serves: the stop rule's rest point and the oracles
     predict with the kinematic model, at that backend's substep.
     """
-    return _arena_of(cfg, build_robot(cfg), build_world(cfg))
-
-
-def _arena_of(cfg: DictConfig, robot: RobotSpec, world: World) -> Arena:
     backend = build_slot(cfg, "sim")  # validated, with its defaults filled in
     try:
         settings = build_settings(cfg)
@@ -90,14 +83,15 @@ def _arena_of(cfg: DictConfig, robot: RobotSpec, world: World) -> Arena:
         backend.close()
 
 
-def backend_arena(cfg: DictConfig) -> BackendArena | None:
-    """Where the protocol runs through backend calls; None on the kinematic backend, whose
-    model the compiled loops run (bit for bit, and a hundred times faster)."""
+def build_testbed(cfg: DictConfig) -> Testbed:
+    """Where the §3.1 trials run: the compiled loops on the kinematic backend (bit for bit its
+    model, and a hundred times faster), else the configured backend's own calls."""
+    robot, world = build_robot(cfg), build_world(cfg)
+    arena = _arena_of(cfg, robot, world)
     sim = node(cfg, "sim")
     if sim.get("name") == "kinematic":
-        return None
-    robot, world = build_robot(cfg), build_world(cfg)
-    return BackendArena(sim, robot, world, _arena_of(cfg, robot, world))
+        return CompiledKinematic(arena)
+    return OnBackend(sim, robot, world, arena)
 
 
 def _fingerprint(cfg: DictConfig) -> str:
@@ -121,8 +115,7 @@ def train(cfg: DictConfig) -> Path:
 
     seed = check_seed(cfg.seed)
     protocol = build_protocol(cfg)
-    where = backend_arena(cfg)
-    arena = build_arena(cfg) if where is None else where.arena
+    testbed = build_testbed(cfg)
     settings = build_ekm_settings(cfg)
     init_model: EkmModel | None = None
     if cfg.get("init_model"):
@@ -132,8 +125,11 @@ def train(cfg: DictConfig) -> Path:
     name = cfg.get("name")
     if name is not None:
         check_name_free(check_name(name), models_dir(cfg))
+    resume_dir = Path(str(cfg.resume)) if cfg.get("resume") else None
+    if resume_dir is not None and isinstance(testbed, OnBackend):
+        refuse_resume(testbed.sim)
     out = output_dir(cfg)
-    path = _train_trials(cfg, where, arena, protocol, settings, init_model, seed, out)
+    path = _train_trials(cfg, testbed, protocol, settings, init_model, seed, out, resume_dir)
     if name is not None:
         kept = keep_model(out, name, models_dir(cfg))
         print(f"kept the model as {name!r}: {kept} (use model={name})")
@@ -142,23 +138,22 @@ def train(cfg: DictConfig) -> Path:
 
 def _train_trials(
     cfg: DictConfig,
-    where: BackendArena | None,
-    arena: Arena,
+    testbed: Testbed,
     protocol: ProtocolSettings,
     settings: EkmSettings,
     init_model: EkmModel | None,
     seed: int,
     out: Path,
+    resume_dir: Path | None,
 ) -> Path:
-    """The trials in the compiled loops (checkpointed, resumable), or on ``where``'s backend."""
-    if where is not None:
-        return _train_on_backend(cfg, where, protocol, settings, init_model, seed, out)
-    resume_dir = Path(str(cfg.resume)) if cfg.get("resume") else None
+    """The trials, each checkpointed after every test where the testbed keeps checkpoints."""
     if resume_dir is not None and not (resume_dir / "checkpoints").is_dir():
         raise HybridNavError(f"resume: {resume_dir} has no checkpoints/ folder to resume from")
-    fingerprint = _fingerprint(cfg)
+    checkpointed = isinstance(testbed, CompiledKinematic)
+    fingerprint = _fingerprint(cfg) if checkpointed else ""
     checkpoints = out / "checkpoints"
-    checkpoints.mkdir(parents=True, exist_ok=True)
+    if checkpointed:
+        checkpoints.mkdir(parents=True, exist_ok=True)
     jobs = []
     for r in range(protocol.n_trials):
         checkpoint = checkpoints / f"trial_{r}.h5"
@@ -168,24 +163,20 @@ def _train_trials(
                 checkpoint.write_bytes(previous.read_bytes())
         jobs.append(
             TrialJob(
+                testbed=testbed,
                 settings=settings,
-                arena=arena,
                 protocol=protocol,
                 seed=seed,
                 trial=r,
                 init_model=init_model,
-                checkpoint=str(checkpoint),
+                checkpoint=str(checkpoint) if checkpointed else None,
                 fingerprint=fingerprint,
                 resume=resume_dir is not None,
                 final_evaluation=True,
             )
         )
     start = time.perf_counter()
-    print(
-        f"training {protocol.n_trials} {settings.mapping} trial(s) of {protocol.train_steps} steps "
-        f"on {protocol.n_workers()} process(es)",
-        flush=True,
-    )
+    _announce(testbed, protocol, settings, init_model)
     with progress_display():
         outcomes = run_trials(jobs, protocol.n_workers())
     path = _write_training(
@@ -196,46 +187,35 @@ def _train_trials(
     return path
 
 
-def _train_on_backend(
-    cfg: DictConfig,
-    where: BackendArena,
+def _announce(
+    testbed: Testbed,
     protocol: ProtocolSettings,
     settings: EkmSettings,
     init_model: EkmModel | None,
-    seed: int,
-    out: Path,
-) -> Path:
-    """``hnav train`` on a backend the compiled loops cannot stand in for (sim=pybullet)."""
-    if cfg.get("resume"):
-        raise HybridNavError(
-            f"resume: trials on the {where.name} backend cannot be resumed (a physics state is not "
-            "checkpointed); train again, or fine-tune a saved model with init_model=PATH"
+) -> None:
+    """What is about to run; on a physics backend near walls, where to train instead."""
+    if not isinstance(testbed, OnBackend):
+        print(
+            f"training {protocol.n_trials} {settings.mapping} trial(s) of "
+            f"{protocol.train_steps} steps on {protocol.n_workers()} process(es)",
+            flush=True,
         )
-    jobs = [
-        BackendTrialJob(settings, where, protocol, seed, r, init_model)
-        for r in range(protocol.n_trials)
-    ]
-    start = time.perf_counter()
+        return
     what = "fine-tuning" if init_model is not None else "training"
     print(
         f"{what} {protocol.n_trials} {settings.mapping} trial(s) for {protocol.train_steps} steps "
-        f"on the {where.name} backend, {protocol.n_workers()} process(es)",
+        f"on the {testbed.sim} backend, {protocol.n_workers()} process(es)",
         flush=True,
     )
-    b = where.world.bounds
+    b = testbed.world.bounds
     reach_m = min(-b.x_min_m, -b.y_min_m, b.x_max_m, b.y_max_m)
     if init_model is None and reach_m < UNTRAINED_WANDER_M:
         print(
             f"note: an untrained map wanders up to about {UNTRAINED_WANDER_M:.0f} m from the "
-            f"origin and the walls of {where.world.name} are {reach_m:g} m away; a physical "
+            f"origin and the walls of {testbed.world.name} are {reach_m:g} m away; a physical "
             "robot pushing a wall can stay pinned there (world=open_field_large avoids it)",
             flush=True,
         )
-    with progress_display():
-        outcomes = run_backend_trials(jobs, protocol.n_workers())
-    return _write_training(
-        cfg, out, outcomes, protocol, settings, seed, time.perf_counter() - start
-    )
 
 
 def _write_training(
@@ -286,17 +266,13 @@ def evaluate_model(cfg: DictConfig) -> Path:
     seed = check_seed(cfg.seed)
     protocol = build_protocol(cfg)
     model_file = read_model(resolve_model(cfg.model, models_dir(cfg)))
-    where = backend_arena(cfg)
     print(
         f"testing {len(model_file.models)} trial(s) of {model_file.path} on "
         f"{protocol.test_targets} targets each, and the oracles",
         flush=True,
     )
     with progress_display():
-        if where is None:
-            evaluation = evaluate(model_file.models, build_arena(cfg), protocol, seed)
-        else:
-            evaluation = evaluate_on_backend(list(model_file.models), where, protocol, seed)
+        evaluation = evaluate(model_file.models, build_testbed(cfg), protocol, seed)
     prov = provenance(OmegaConf.to_yaml(cfg, resolve=True), seed)
     path = output_dir(cfg) / "metrics.json"
     sim = str(node(cfg, "sim")["name"])

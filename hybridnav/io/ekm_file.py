@@ -1,4 +1,4 @@
-"""EKM model files (``ekm.h5``) and training checkpoints: self-describing HDF5.
+"""EKM model files (``ekm.h5``): self-describing HDF5.
 
 Model file, schema ``hybridnav.ekm`` v1 (documented in the README, "Model file"):
 
@@ -21,26 +21,31 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import h5py
 import numpy as np
 
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.errors import HybridNavError
-from hybridnav.io.hdf5 import atomic_h5, open_checked, read_attr, read_dataset
+from hybridnav.io.hdf5 import atomic_h5, open_checked, read_array, read_attr, read_dataset
 
-if TYPE_CHECKING:
-    from hybridnav.trials.assessment import ReachingMetrics
-    from hybridnav.trials.compiled import TrialState
-    from hybridnav.trials.protocol import Arena, TrialStreams
+
+class TestFigures(Protocol):
+    """One test's indices, as the training curve stores them (a ``ReachingMetrics``)."""
+
+    mean_positioning_error_m: float
+    median_positioning_error_m: float
+    capped_fraction: float
+    reach_probability: tuple[float, ...]
+    time_to_target_steps_per_m: tuple[float, ...]
+
 
 SCHEMA = "hybridnav.ekm"
 SCHEMA_VERSION = 1
-CHECKPOINT_SCHEMA = "hybridnav.ekm_checkpoint"
-CHECKPOINT_VERSION = 1
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -57,7 +62,10 @@ class Curve:
 
     @classmethod
     def of(
-        cls, steps: list[int], epsilons_m: tuple[float, ...], per_trial: list[list[ReachingMetrics]]
+        cls,
+        steps: list[int],
+        epsilons_m: tuple[float, ...],
+        per_trial: Sequence[Sequence[TestFigures]],
     ) -> Curve:
         """Stack each trial's list of metrics (one per step)."""
 
@@ -159,16 +167,6 @@ def _json_attr(f: h5py.File, name: str, path: Path) -> dict[str, Any]:
     return value
 
 
-def _checked(f: h5py.Group, name: str, path: Path, shape: tuple[int, ...]) -> np.ndarray:
-    array = read_dataset(f, name, path)
-    where = f"{f.name.rstrip('/')}/{name}"
-    if array.shape != shape:
-        raise HybridNavError(f"{path}: dataset {where} has shape {array.shape}, expected {shape}")
-    if not np.issubdtype(array.dtype, np.number):
-        raise HybridNavError(f"{path}: dataset {where} is not numeric ({array.dtype})")
-    return array
-
-
 def _read_model(f: h5py.File, path: Path) -> ModelFile:
     settings = EkmSettings.from_mapping(
         _json_attr(f, "settings_json", path), f"{path}: settings_json"
@@ -184,11 +182,11 @@ def _read_model(f: h5py.File, path: Path) -> ModelFile:
             f"{path}: attribute n_trials must be a positive integer, got {n_trials!r}"
         )
     r, n = int(n_trials), settings.n_neurons
-    lattice = _checked(f, "lattice", path, (n, 2)).astype(float)
-    weights = _checked(f, "sensory_weights", path, (r, n, 2)).astype(float)
-    matrices = _checked(f, "control_matrices", path, (r, n, 2, 2)).astype(float)
-    outputs = _checked(f, "direct_outputs", path, (r, n, 2)).astype(float)
-    updates = _checked(f, "updates", path, (r,))
+    lattice = read_array(f, "lattice", path, (n, 2)).astype(float)
+    weights = read_array(f, "sensory_weights", path, (r, n, 2)).astype(float)
+    matrices = read_array(f, "control_matrices", path, (r, n, 2, 2)).astype(float)
+    outputs = read_array(f, "direct_outputs", path, (r, n, 2)).astype(float)
+    updates = read_array(f, "updates", path, (r,))
     for name, array in (
         ("lattice", lattice),
         ("sensory_weights", weights),
@@ -220,114 +218,8 @@ def _read_model(f: h5py.File, path: Path) -> ModelFile:
         if steps.ndim != 1 or eps.ndim != 1:
             raise HybridNavError(f"{path}: dataset /curve/steps and /curve/epsilons_m must be 1-D")
         t, k = len(steps), len(eps)
-        parts = {name: _checked(g, name, path, (r, t)) for name in _CURVE_2D}
-        parts |= {name: _checked(g, name, path, (r, t, k)) for name in _CURVE_3D}
+        parts = {name: read_array(g, name, path, (r, t)) for name in _CURVE_2D}
+        parts |= {name: read_array(g, name, path, (r, t, k)) for name in _CURVE_3D}
         curve = Curve(steps=steps.astype(np.int64), epsilons_m=eps.astype(float), **parts)
     attrs = {key: (v.decode() if isinstance(v, bytes) else v) for key, v in f.attrs.items()}
     return ModelFile(path=path, settings=settings, models=models, curve=curve, attrs=attrs)
-
-
-# -- training checkpoints ---------------------------------------------------------------------
-
-
-def write_checkpoint(path: str | Path, state: TrialState, fingerprint: str) -> None:
-    """Everything to continue a training trial bit for bit, written atomically."""
-    meta, normal, uniform = state.motor_rows.state()
-    m = state.model
-    with atomic_h5(Path(path), CHECKPOINT_SCHEMA, CHECKPOINT_VERSION, {}) as f:
-        f.attrs["fingerprint"] = fingerprint
-        f.attrs["steps_done"] = int(state.steps_done)
-        f.attrs["updates"] = int(m.updates)
-        f.attrs["motor_rows_json"] = json.dumps(meta)
-        f.attrs["sense_rng_json"] = json.dumps(state.sense_rng.bit_generator.state)
-        f.attrs["explore_rng_json"] = json.dumps(state.explore_rng.bit_generator.state)
-        f["explore_pending"] = state.explore_pending
-        f["sensory_weights"] = m.sensory_weights
-        f["control_matrices"] = m.control_matrices
-        f["direct_outputs"] = m.direct_outputs
-        f["kernel_state"] = state.kernel_state
-        f["motor_normal"] = normal
-        f["motor_uniform"] = uniform
-        f["sense_pending"] = state.sense_pending
-        f["curve_steps"] = np.asarray(state.curve_steps, dtype=np.int64)
-        k = len(state.curve[0].reach_probability) if state.curve else 0
-        f["curve_scalars"] = np.array(
-            [
-                [c.mean_positioning_error_m, c.median_positioning_error_m, c.capped_fraction]
-                for c in state.curve
-            ],
-            dtype=float,
-        ).reshape(len(state.curve), 3)
-        f["curve_reach"] = np.array(
-            [c.reach_probability for c in state.curve], dtype=float
-        ).reshape(len(state.curve), k)
-        f["curve_time"] = np.array(
-            [c.time_to_target_steps_per_m for c in state.curve], dtype=float
-        ).reshape(len(state.curve), k)
-
-
-def read_checkpoint(
-    path: str | Path,
-    fingerprint: str,
-    settings: EkmSettings,
-    arena: Arena,
-    streams: TrialStreams,
-) -> TrialState:
-    """A trial state from :func:`write_checkpoint`; refuses one from another configuration."""
-    path = Path(path)
-    try:
-        return _read_checkpoint(path, fingerprint, settings, arena, streams)
-    except (OSError, RuntimeError, KeyError, ValueError, TypeError) as err:
-        # ValueError includes a garbled JSON attribute (json.JSONDecodeError)
-        raise HybridNavError(f"{path}: unreadable checkpoint ({err})") from err
-
-
-def _read_checkpoint(
-    path: Path,
-    fingerprint: str,
-    settings: EkmSettings,
-    arena: Arena,
-    streams: TrialStreams,
-) -> TrialState:
-    from hybridnav.trials.assessment import ReachingMetrics
-    from hybridnav.trials.compiled import start_trial
-
-    with open_checked(path, CHECKPOINT_SCHEMA, CHECKPOINT_VERSION) as f:
-        found = read_attr(f, "fingerprint", path)
-        if found != fingerprint:
-            raise HybridNavError(
-                f"{path}: fingerprint: this checkpoint is from another configuration or seed"
-            )
-        state = start_trial(settings, arena, streams)
-        n = settings.n_neurons
-        m = state.model
-        m.sensory_weights[:] = _checked(f, "sensory_weights", path, (n, 2))
-        m.control_matrices[:] = _checked(f, "control_matrices", path, (n, 2, 2))
-        m.direct_outputs[:] = _checked(f, "direct_outputs", path, (n, 2))
-        m.updates = int(read_attr(f, "updates", path))
-        state.kernel_state[:] = _checked(f, "kernel_state", path, state.kernel_state.shape)
-        state.steps_done = int(read_attr(f, "steps_done", path))
-        meta = json.loads(read_attr(f, "motor_rows_json", path))
-        state.motor_rows.restore(
-            meta, read_dataset(f, "motor_normal", path), read_dataset(f, "motor_uniform", path)
-        )
-        state.sense_rng.bit_generator.state = json.loads(read_attr(f, "sense_rng_json", path))
-        state.sense_pending = read_dataset(f, "sense_pending", path).reshape(-1, 2)
-        state.explore_rng.bit_generator.state = json.loads(read_attr(f, "explore_rng_json", path))
-        state.explore_pending = read_dataset(f, "explore_pending", path).reshape(-1, 2)
-        steps = read_dataset(f, "curve_steps", path)
-        scalars = read_dataset(f, "curve_scalars", path).reshape(-1, 3)
-        reach = read_dataset(f, "curve_reach", path)
-        times = read_dataset(f, "curve_time", path)
-        state.curve_steps = [int(s) for s in steps]
-        state.curve = [
-            ReachingMetrics(
-                mean_positioning_error_m=float(scalars[i, 0]),
-                median_positioning_error_m=float(scalars[i, 1]),
-                reach_probability=tuple(float(x) for x in reach[i]),
-                time_to_target_steps_per_m=tuple(float(x) for x in times[i]),
-                capped_fraction=float(scalars[i, 2]),
-            )
-            for i in range(len(steps))
-        ]
-    return state

@@ -118,3 +118,16 @@ def read_dataset(f: h5py.File | h5py.Group, name: str, path: Path | str) -> np.n
     if name not in f:
         raise HybridNavError(f"{path}: dataset {f.name.rstrip('/')}/{name} is missing")
     return np.asarray(f[name][()])
+
+
+def read_array(
+    f: h5py.File | h5py.Group, name: str, path: Path | str, shape: tuple[int, ...]
+) -> np.ndarray:
+    """A numeric dataset of exactly ``shape``, or a one-line error naming the file and dataset."""
+    array = read_dataset(f, name, path)
+    where = f"{f.name.rstrip('/')}/{name}"
+    if array.shape != shape:
+        raise HybridNavError(f"{path}: dataset {where} has shape {array.shape}, expected {shape}")
+    if not np.issubdtype(array.dtype, np.number):
+        raise HybridNavError(f"{path}: dataset {where} is not numeric ({array.dtype})")
+    return array

@@ -74,8 +74,10 @@ def moving_circles(moving: FloatArray, t_s: float) -> FloatArray:
     return np.stack([x, y, moving[:, 5]], axis=1)
 
 
-def _packed_params(robot: RobotSpec, contact: str) -> FloatArray:
-    """The kernel's scalar parameters, in the order of the ``P_*`` indices."""
+def packed_robot(robot: RobotSpec, contact: str) -> FloatArray:
+    """The robot as the compiled kernel reads it: its scalar parameters, in the order of the
+    ``P_*`` indices of :mod:`hybridnav.sim.params` (compiled loops built on the kinematic model
+    share it: :mod:`hybridnav.trials._kernel`)."""
     noise = robot.noise_scale()
     return np.array(
         [
@@ -136,7 +138,7 @@ class KinematicBackend:
         """Place the robot at ``start`` at t = 0; the start must leave the body clear."""
         self._robot = robot
         self._noise = NoiseRows(rng, 2, robot.n_ir)
-        self._params = _packed_params(robot, self.contact)
+        self._params = packed_robot(robot, self.contact)
         self._rays = np.hstack([robot.ir_origins_body_m, robot.ir_directions_body])
         self._state = np.array([start.x_m, start.y_m, start.heading_rad, 0.0, 0.0])
         self._t_ms = 0

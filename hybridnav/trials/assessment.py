@@ -1,22 +1,15 @@
-"""The §3.1 test with learning off, its indices (Eqs. 11, 12) and the oracle reachers."""
+"""What a §3.1 test measures: per-target outcomes, and the indices E, P, T (Eqs. 11, 12)."""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from hybridnav.control.ekm import EkmModel
 from hybridnav.signals import FloatArray
-from hybridnav.trials.protocol import (
-    Arena,
-    ProtocolSettings,
-    TrialStreams,
-    disc_targets,
-    parallel_map,
-)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -50,69 +43,6 @@ class TargetOutcomes:
             capped=np.empty(n),
             legs_m=np.empty(n),
         )
-
-
-def trial_test_inputs(
-    protocol: ProtocolSettings, streams: TrialStreams
-) -> tuple[FloatArray, np.random.Generator, FloatArray]:
-    """A test's targets, its simulator's generator and its sensing draws (one per tick).
-
-    Made afresh from the trial's test stream, so every test of a trial is the same test.
-    """
-    targets_rng, motor_rng, sense_rng = streams.generator("test").spawn(3)
-    n = protocol.test_targets
-    targets = disc_targets(targets_rng, n, protocol.test_disc_radius_m)
-    sense = sense_rng.standard_normal((n * (protocol.test_step_cap + 1), 2))
-    return targets, motor_rng, sense
-
-
-def run_test(
-    model: EkmModel,
-    arena: Arena,
-    protocol: ProtocolSettings,
-    streams: TrialStreams,
-    reacher: str = "ekm",
-) -> TargetOutcomes:
-    """One §3.1 test of ``model`` (or of an oracle) with learning off."""
-    from hybridnav.trials import _kernel as kernel
-
-    targets, motor_rng, sense = trial_test_inputs(protocol, streams)
-    n = len(targets)
-    # enough draws for every target to hit the cap and then coast for the longest allowed
-    per_target = protocol.test_step_cap * arena.chunks_per_step + 257
-    motor = motor_rng.standard_normal((n * per_target, 2))
-    eps = np.array(protocol.epsilons_m)
-    out = TargetOutcomes.empty(n, len(eps))
-    state = np.zeros(kernel.N_STATE)
-    kernel.test_kernel(
-        state,
-        kernel.REACHERS[reacher],
-        model.sensory_weights,
-        model.control_matrices,
-        model.direct_outputs,
-        model.packed,
-        arena.robot,
-        arena.sensing_noise,
-        targets,
-        kernel.STOP_RULES[protocol.stop_rule],
-        protocol.stop_radius_m,
-        protocol.stop_speed_mps,
-        protocol.test_step_cap,
-        eps,
-        motor,
-        sense,
-        arena.chunks_per_step,
-        arena.chunk_ms,
-        arena.substep_ms,
-        protocol.oracle_grid,
-        out.final_m,
-        out.closest_m,
-        out.first_steps,
-        out.ticks,
-        out.capped,
-        out.legs_m,
-    )
-    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -169,40 +99,6 @@ class Evaluation:
     oracle_forward: ReachingMetrics
     max_distance_m: list[float]
     mean_leg_m: float
-
-
-def evaluate_trial(
-    args: tuple[EkmModel, Arena, ProtocolSettings, int, int],
-    ekm: TargetOutcomes | None = None,
-) -> tuple[TargetOutcomes, TargetOutcomes, TargetOutcomes]:
-    """The trial's test of the map and of both oracles on the same targets and noise.
-
-    ``ekm``: the map's test when the caller has just run it (the last test of training).
-    """
-    model, arena, protocol, seed, trial = args
-    streams = TrialStreams.of(seed, trial)
-    return (
-        ekm if ekm is not None else run_test(model, arena, protocol, streams, "ekm"),
-        run_test(model, arena, protocol, streams, "oracle"),
-        run_test(model, arena, protocol, streams, "oracle_forward"),
-    )
-
-
-def evaluate(
-    models: Sequence[EkmModel], arena: Arena, protocol: ProtocolSettings, seed: int
-) -> Evaluation:
-    """Test each trial's map on its trial's test targets, and the oracles on the same ones."""
-    args = [(m, arena, protocol, seed, r) for r, m in enumerate(models)]
-    return evaluation_of(
-        parallel_map(evaluate_trial, args, protocol.n_workers(), tested(len(args))), models
-    )
-
-
-def tested(n_trials: int) -> Callable[[int], None]:
-    """Progress of a test of ``n_trials`` trials (each with both oracles)."""
-    from hybridnav.progress import counter
-
-    return counter("tested trials", n_trials)
 
 
 def evaluation_of(

@@ -1,20 +1,18 @@
 """The §3.1 protocol on any simulator backend (``sim=pybullet``), through SimBackend calls.
 
-The compiled loops of :mod:`hybridnav.trials._kernel` are the kinematic model
-unrolled; a physics backend cannot be unrolled into them, so here the same rules drive a
-backend's ``reset``/``advance``:
+The compiled loops of :mod:`hybridnav.trials._kernel` are the kinematic model unrolled; a
+physics backend cannot be unrolled into them, so :class:`OnBackend` runs the protocol through
+a backend's ``reset`` and ``advance``:
 
-- training (:class:`BackendTrainer`) is the runtime's training run (what
-  :func:`~hybridnav.trials.compiled.train_in_runtime` does) written as a loop that can stop
-  at every test step and go on: a tick senses the target, gives it up after
-  ``train_step_cap`` ticks or passes it within ``train_tolerance_m``, commands c_p with
-  exploration, holds it for ``reach_period_ms`` in ``avoid_period_ms`` pieces and, at the
-  next tick, learns from the move.  It draws every random number as the runtime does, so on
-  the kinematic backend it gives the compiled loop's arrays (a test checks it);
-- testing (:func:`run_test_on_backend`) is :func:`~hybridnav.trials.assessment.run_test`'s
-  rules (stop rule, step cap, coasting to rest), on a fresh backend from the origin.  The
-  first time within each epsilon is taken every ``avoid_period_ms`` (the compiled test takes
-  it every substep), so T(epsilon) can come out up to 1/8 step later.
+- training is the runtime itself (:class:`~hybridnav.runtime.scheduler.Runtime`, run in pieces
+  between tests) with the trial's random targets as its checkpoints, each given up after
+  ``train_step_cap`` ticks or passed within ``train_tolerance_m``, no avoider, beta = 1 and
+  learning on (:func:`training_runtime`).  On the kinematic backend it gives the compiled
+  loop's arrays (a test checks it);
+- testing (:func:`run_test_on_backend`) follows the compiled test's rules (stop rule, step
+  cap, coasting to rest) on a fresh backend from the origin.  The first time within each
+  epsilon is taken every ``avoid_period_ms`` (the compiled test takes it every substep), so
+  T(epsilon) can come out up to 1/8 step later.
 
 The oracles run here too: they choose commands by predicting with the *kinematic* model
 from the backend's measured wheel speeds, so on a physics backend they show what a perfect
@@ -24,53 +22,137 @@ model of the kinematic robot achieves on the physical one.
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
+from hybridnav.control.avoid import NoAvoider
 from hybridnav.control.ekm import EkmModel, EKMReacher, EkmSettings
+from hybridnav.control.fusion import WeightedFusion
+from hybridnav.errors import HybridNavError
 from hybridnav.protocols import SimBackend
 from hybridnav.robot.sensing import sense_checkpoint
 from hybridnav.robot.spec import RobotSpec
-from hybridnav.signals import (
-    STOP,
-    Observation,
-    Pose,
-    WheelSpeeds,
-    egocentric,
-)
-from hybridnav.trials.assessment import (
-    Evaluation,
-    ReachingMetrics,
-    TargetOutcomes,
-    evaluation_of,
-    tested,
+from hybridnav.runtime.recorder import Recorder
+from hybridnav.runtime.rules import RuntimeSettings
+from hybridnav.runtime.scheduler import RunResult, Runtime, RuntimeRun
+from hybridnav.signals import STOP, Observation, Pose, WheelSpeeds
+from hybridnav.trials.arena import Arena
+from hybridnav.trials.assessment import ReachingMetrics, TargetOutcomes
+from hybridnav.trials.protocol import (
+    ProtocolSettings,
+    TargetSequence,
+    TrialStreams,
+    training_targets,
     trial_test_inputs,
 )
-from hybridnav.trials.compiled import TrialOutcome, training_targets
-from hybridnav.trials.protocol import (
-    Arena,
-    ProtocolSettings,
-    TrialStreams,
-    parallel_map,
-)
-from hybridnav.world.model import World
+from hybridnav.world.model import World, WorldChange
 
 ORIGIN = Pose(0.0, 0.0, 0.0)
 PINNED_FRACTION = 0.5
 """Warn when the robot touched something in more than this share of a test interval."""
+REPORT_EVERY_STEPS = 100
+"""How often a trial on a backend reports its steps (about a second of pybullet)."""
 _COAST_CHUNKS = 256
 
 
+def training_runtime(
+    model: EkmModel,
+    sim: SimBackend,
+    robot: RobotSpec,
+    protocol: ProtocolSettings,
+    streams: TrialStreams,
+    reach_period_ms: int,
+    avoid_period_ms: int,
+) -> Runtime:
+    """The runtime that trains ``model`` in place by the §3.1 protocol.
+
+    The trial's targets are the checkpoints, each given up after ``train_step_cap`` ticks;
+    no avoider, beta = 1, learning on, commands explored with the trial's exploration stream.
+    """
+    return Runtime(
+        sim,
+        TargetSequence(training_targets(streams, protocol)),
+        EKMReacher.from_model(model, streams.generator("explore")),
+        NoAvoider(),
+        WeightedFusion(1.0),
+        robot,
+        RuntimeSettings(
+            reach_period_ms=reach_period_ms,
+            avoid_period_ms=avoid_period_ms,
+            checkpoint_tolerance_m=protocol.train_tolerance_m,
+            goal_tolerance_m=protocol.train_tolerance_m,
+            checkpoint_step_cap=protocol.train_step_cap,
+            learn=True,
+        ),
+    )
+
+
+def train_in_runtime(
+    model: EkmModel,
+    robot: RobotSpec,
+    world: World,
+    protocol: ProtocolSettings,
+    streams: TrialStreams,
+    steps: int,
+    sim: SimBackend | None = None,
+    reach_period_ms: int = 1024,
+    avoid_period_ms: int = 128,
+) -> RunResult:
+    """``steps`` training steps of ``model`` (in place) by the runtime, every event recorded.
+
+    The reference the compiled training loop is tested against; ``sim`` defaults to the
+    kinematic backend.
+    """
+    from hybridnav.sim.kinematic import KinematicBackend
+
+    runtime = training_runtime(
+        model, sim or KinematicBackend(), robot, protocol, streams, reach_period_ms, avoid_period_ms
+    )
+    return runtime.run(world, streams.generator("run"), steps * reach_period_ms, start=ORIGIN)
+
+
+class _Discard(Recorder):
+    """A recorder that keeps nothing: a training run's events are not wanted."""
+
+    def record(self, row: tuple[float, ...], ir: Any) -> None:
+        """Drop the row."""
+
+
+class _ContactWatch:
+    """A backend wrapper that notes whether the body touched anything since it was asked."""
+
+    def __init__(self, inner: SimBackend) -> None:
+        self.inner = inner
+        self.substep_ms = inner.substep_ms
+        self.touched = False
+
+    def reset(
+        self, world: World, robot: RobotSpec, start: Pose, rng: np.random.Generator
+    ) -> Observation:
+        return self.inner.reset(world, robot, start, rng)
+
+    def advance(self, duration_ms: int, command: WheelSpeeds) -> Observation:
+        obs = self.inner.advance(duration_ms, command)
+        self.touched |= obs.contact
+        return obs
+
+    def apply(self, change: WorldChange) -> None:
+        self.inner.apply(change)
+
+    def close(self) -> None:
+        self.inner.close()
+
+
 @dataclass(frozen=True, slots=True, eq=False)
-class BackendArena:
-    """A backend to build (by its config) and what the protocol needs of robot and world.
+class OnBackend:
+    """A simulator backend as a :class:`~hybridnav.trials.engine.Testbed`.
 
     Attributes:
-        sim_params: the ``sim`` config node; every trial and test builds its own backend.
+        sim_params: the backend's plugin parameters (with ``name``); every trial and every
+            test builds its own backend from them.
         robot, world: the robot spec and the (obstacle-free) training world.
         arena: the kinematic model packed (its rest-point prediction and the oracles use it).
     """
@@ -80,97 +162,125 @@ class BackendArena:
     world: World
     arena: Arena
 
+    @property
+    def sim(self) -> str:
+        """The backend's plugin name."""
+        return str(self.sim_params["name"])
+
+    @property
+    def label(self) -> str:
+        """How progress lines name the backend."""
+        return f" on {self.sim}"
+
     def backend(self) -> SimBackend:
         """A fresh backend of the configured kind."""
         from hybridnav.plugins import sims
 
         return sims.create(self.sim_params)  # type: ignore[no-any-return]
 
-    @property
-    def name(self) -> str:
-        """The backend's plugin name."""
-        return str(self.sim_params["name"])
+    def engine(
+        self, model: EkmModel, protocol: ProtocolSettings, streams: TrialStreams
+    ) -> BackendEngine:
+        """An engine training ``model`` in place from step 0 (its backend built when first used)."""
+        return BackendEngine(self, model, protocol, streams)
 
-
-class BackendTrainer:
-    """One training trial's run on a backend, resumable at any step (while the object lives).
-
-    Args:
-        model: trained in place.
-        sim: a fresh backend, reset here at the origin; closed by :meth:`close`.
-        robot, world: what is simulated.
-        protocol: the §3.1 rules.
-        streams: the trial's random streams.
-        chunk_ms, chunks_per_step: the avoidance period and reach ticks per step.
-    """
-
-    def __init__(
+    def resume(
         self,
-        model: EkmModel,
-        sim: SimBackend,
-        robot: RobotSpec,
-        world: World,
+        path: str,
+        fingerprint: str,
+        settings: EkmSettings,
         protocol: ProtocolSettings,
         streams: TrialStreams,
-        chunk_ms: int,
-        chunks_per_step: int,
-    ) -> None:
-        self.model = model
-        self.sim = sim
-        self.robot = robot
-        self.protocol = protocol
-        self.chunk_ms = chunk_ms
-        self.chunks_per_step = chunks_per_step
-        # the runtime's split: one generator for the simulator, one for sensing
-        sim_rng, self._sense_rng = streams.generator("run").spawn(2)
-        self.reacher = EKMReacher.from_model(model, streams.generator("explore"))
-        self.targets = training_targets(streams, protocol)
-        self.obs: Observation = sim.reset(world, robot, ORIGIN, sim_rng)
-        self.steps_done = 0
-        self._target = 0
-        self._ticks = 0
-        self._last_pose: Pose | None = None
-        self._c_p = STOP
-        self.contact_steps = 0
-        """Steps during which the body touched something."""
+    ) -> BackendEngine:
+        """Never: a physics state is not checkpointed."""
+        refuse_resume(self.sim)
 
-    def train_until(self, step: int) -> None:
-        """Train up to ``step`` ticks in all."""
-        protocol, targets, last = self.protocol, self.targets, len(self.targets) - 1
+
+def refuse_resume(sim: str) -> NoReturn:
+    """The one-line refusal of ``resume=`` on a backend."""
+    raise HybridNavError(
+        f"resume: trials on the {sim} backend cannot be resumed (a physics state is not "
+        "checkpointed); train again, or fine-tune a saved model with init_model=PATH"
+    )
+
+
+class BackendEngine:
+    """One trial through a backend's calls (an :class:`~hybridnav.trials.engine.Engine`)."""
+
+    def __init__(
+        self, testbed: OnBackend, model: EkmModel, protocol: ProtocolSettings, streams: TrialStreams
+    ) -> None:
+        self.testbed = testbed
+        self.model = model
+        self.protocol = protocol
+        self.streams = streams
+        self.steps_done = 0
+        self.curve_steps: list[int] = []
+        self.curve: list[ReachingMetrics] = []
+        self.contact_steps = 0
+        """Training steps during which the body touched something."""
+        self._sim: _ContactWatch | None = None
+        self._run: RuntimeRun | None = None
+
+    def _started(self) -> tuple[_ContactWatch, RuntimeRun]:
+        if self._sim is None or self._run is None:
+            t = self.testbed
+            self._sim = _ContactWatch(t.backend())
+            runtime = training_runtime(
+                self.model,
+                self._sim,  # type: ignore[arg-type]
+                t.robot,
+                self.protocol,
+                self.streams,
+                t.arena.reach_period_ms,
+                t.arena.chunk_ms,
+            )
+            # the runtime's split of the trial's run stream: simulator, then sensing
+            self._run = runtime.start(
+                t.world, self.streams.generator("run"), _Discard(t.robot.n_ir), ORIGIN
+            )
+        return self._sim, self._run
+
+    def train_until(self, step: int, on_steps: Callable[[int], None] | None = None) -> list[str]:
+        """Train up to ``step``, one tick at a time; a warning if the robot was pinned."""
+        sim, run = self._started()
+        reach_ms = self.testbed.arena.reach_period_ms
+        since, touched = self.steps_done, self.contact_steps
         while self.steps_done < step:
-            pose = self.obs.pose
-            if self._last_pose is not None:
-                self.reacher.self_organise(egocentric(self._last_pose, pose.xy_m), self._c_p)
-            self._last_pose = pose
-            while True:
-                if self._ticks >= protocol.train_step_cap and self._target < last:
-                    self._target += 1
-                    self._ticks = 0
-                    continue
-                u_p = sense_checkpoint(
-                    pose, targets[self._target], self.robot, self._sense_rng.standard_normal(2)
-                )
-                if u_p.d_m >= protocol.train_tolerance_m or self._target == last:
-                    break
-                self._target += 1
-                self._ticks = 0
-            self._c_p = self.reacher.command(u_p)
-            self._ticks += 1
-            touched = False
-            for _ in range(self.chunks_per_step):
-                self.obs = self.sim.advance(self.chunk_ms, self._c_p)
-                touched |= self.obs.contact
-            self.contact_steps += touched
+            sim.touched = False
+            if run.advance_to((self.steps_done + 1) * reach_ms):
+                # the last of the trial's targets reached: nothing is left to learn from
+                self.steps_done = step
+                break
+            self.contact_steps += sim.touched
             self.steps_done += 1
+            if on_steps is not None and (
+                self.steps_done % REPORT_EVERY_STEPS == 0 or self.steps_done == step
+            ):
+                on_steps(self.steps_done)
+        pinned = self.contact_steps - touched
+        if step <= since or pinned <= PINNED_FRACTION * (step - since):
+            return []
+        return [
+            f"warning: trial {self.streams.trial} was against a surface in "
+            f"{pinned / (step - since):.0%} of steps {since}-{step}: a robot pushing a wall with "
+            "both tyres slipping cannot turn away, and what it learns there is not its free "
+            "motion; train in a world it cannot reach the walls of (world=open_field_large)"
+        ]
+
+    def test(self, reacher: str = "ekm") -> TargetOutcomes:
+        """The §3.1 test on a fresh backend."""
+        return run_test_on_backend(self.model, self.testbed, self.protocol, self.streams, reacher)
 
     def close(self) -> None:
-        """Release the backend."""
-        self.sim.close()
+        """Release the training backend."""
+        if self._sim is not None:
+            self._sim.close()
 
 
 def run_test_on_backend(
     model: EkmModel,
-    where: BackendArena,
+    where: OnBackend,
     protocol: ProtocolSettings,
     streams: TrialStreams,
     reacher: str = "ekm",
@@ -273,150 +383,3 @@ class _Tracker:
             self.best_m = d
             newly = (d < self.epsilons_m) & np.isinf(self.first_steps)
             self.first_steps[newly] = self.chunks / self.chunks_per_step
-
-
-# -- trials ----------------------------------------------------------------------------------
-
-ProgressFn = Callable[[str], None]
-REPORT_EVERY_STEPS = 100
-"""How often a trial on a backend reports its steps (about a second of pybullet)."""
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class BackendTrialJob:
-    """One training trial on a backend, as handed to a worker process (picklable).
-
-    Attributes:
-        settings: the EKM hyperparameters (of a fresh map, when there is no ``init_model``).
-        where: the backend and the training world.
-        protocol: the §3.1 rules.
-        seed, trial: which random streams.
-        init_model: fine-tune this map instead of training a fresh one.
-        final_evaluation: after training, also test the oracles on the final test's targets.
-    """
-
-    settings: EkmSettings
-    where: BackendArena
-    protocol: ProtocolSettings
-    seed: int
-    trial: int
-    init_model: EkmModel | None = None
-    final_evaluation: bool = True
-
-
-def run_backend_trial(
-    job: BackendTrialJob,
-    progress: ProgressFn | None = None,
-    on_steps: Callable[[int], None] | None = None,
-) -> TrialOutcome:
-    """Train one trial on the backend, testing (on a fresh backend) at every test step.
-
-    ``progress`` gets a line per test (and warnings); ``on_steps(steps_done)`` is called
-    every ``REPORT_EVERY_STEPS`` steps.
-    """
-    streams = TrialStreams.of(job.seed, job.trial)
-    protocol, where = job.protocol, job.where
-    if job.init_model is not None:
-        model = job.init_model.copy()
-    else:
-        model = EkmModel.initial(job.settings, streams.generator("init"))
-    trainer = BackendTrainer(
-        model,
-        where.backend(),
-        where.robot,
-        where.world,
-        protocol,
-        streams,
-        where.arena.chunk_ms,
-        where.arena.chunks_per_step,
-    )
-    train_s = test_s = 0.0
-    steps: list[int] = []
-    curve: list[ReachingMetrics] = []
-    last_test = None
-    say: ProgressFn = progress or (lambda line: None)
-    try:
-        for step in protocol.test_steps():
-            t0 = time.perf_counter()
-            since, touched = trainer.steps_done, trainer.contact_steps
-            while trainer.steps_done < step:
-                trainer.train_until(min(step, trainer.steps_done + REPORT_EVERY_STEPS))
-                if on_steps is not None:
-                    on_steps(trainer.steps_done)
-            t1 = time.perf_counter()
-            if step > since and trainer.contact_steps - touched > PINNED_FRACTION * (step - since):
-                share = (trainer.contact_steps - touched) / (step - since)
-                say(
-                    f"warning: trial {job.trial} was against a surface in {share:.0%} of steps "
-                    f"{since}-{step}: a robot pushing a wall with both tyres slipping cannot "
-                    "turn away, and what it learns there is not its free motion; train in a "
-                    "world it cannot reach the walls of (world=open_field_large)"
-                )
-            last_test = run_test_on_backend(model, where, protocol, streams)
-            metrics = ReachingMetrics.of([last_test])
-            test_s += time.perf_counter() - t1
-            train_s += t1 - t0
-            steps.append(step)
-            curve.append(metrics)
-            say(
-                f"{model.settings.mapping} trial {job.trial} on {where.name}: step "
-                f"{step:>7d}/{protocol.train_steps}  E = "
-                f"{1000 * metrics.mean_positioning_error_m:.2f} mm"
-            )
-    finally:
-        trainer.close()
-    final = None
-    if job.final_evaluation and last_test is not None:
-        # the last test of training is the final test of the map: only the oracles remain
-        final = _evaluate_backend_trial((model, where, protocol, job.seed, job.trial), last_test)
-    return TrialOutcome(
-        trial=job.trial,
-        model=model,
-        steps_done=trainer.steps_done,
-        curve_steps=steps,
-        curve=curve,
-        train_s=train_s,
-        test_s=test_s,
-        final=final,
-    )
-
-
-def _run_backend_trial_reporting(job: BackendTrialJob) -> TrialOutcome:
-    from hybridnav.progress import report
-
-    key, total = f"{job.settings.mapping} trial {job.trial}", job.protocol.train_steps
-    done = [0]
-
-    def steps(n: int) -> None:
-        done[0] = n
-        report(key, n, total)
-
-    return run_backend_trial(job, lambda line: report(key, done[0], total, line), steps)
-
-
-def run_backend_trials(jobs: list[BackendTrialJob], workers: int) -> list[TrialOutcome]:
-    """Run trials on their backends, in parallel processes when ``workers`` > 1."""
-    return parallel_map(_run_backend_trial_reporting, jobs, workers)
-
-
-def _evaluate_backend_trial(
-    args: tuple[EkmModel, BackendArena, ProtocolSettings, int, int],
-    ekm: TargetOutcomes | None = None,
-) -> tuple[TargetOutcomes, TargetOutcomes, TargetOutcomes]:
-    """The map's test and both oracles' on the backend (``ekm``: the map's, if just run)."""
-    model, where, protocol, seed, trial = args
-    streams = TrialStreams.of(seed, trial)
-    return (
-        ekm if ekm is not None else run_test_on_backend(model, where, protocol, streams, "ekm"),
-        run_test_on_backend(model, where, protocol, streams, "oracle"),
-        run_test_on_backend(model, where, protocol, streams, "oracle_forward"),
-    )
-
-
-def evaluate_on_backend(
-    models: list[EkmModel], where: BackendArena, protocol: ProtocolSettings, seed: int
-) -> Evaluation:
-    """Each trial's map and the oracles, tested on the backend (what ``evaluate`` does)."""
-    args = [(m, where, protocol, seed, r) for r, m in enumerate(models)]
-    done = parallel_map(_evaluate_backend_trial, args, protocol.n_workers(), tested(len(args)))
-    return evaluation_of(done, models)

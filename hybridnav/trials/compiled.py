@@ -1,34 +1,30 @@
-"""§3.1 training trials: start, train in compiled chunks, test, checkpoint, resume."""
+"""The §3.1 protocol in compiled loops: the runtime on the kinematic backend, unrolled.
+
+:class:`CompiledKinematic` is the default :class:`~hybridnav.trials.engine.Testbed`: its
+engine trains in chunks of the compiled training loop and tests in the compiled test loop
+(:mod:`hybridnav.trials._kernel`), with the noise drawn ahead from the same streams in the
+same order as the runtime would, so the arrays are the runtime's bit for bit (a test trains
+300 steps both ways).  Its state is a :class:`TrialState`, which a checkpoint keeps.
+"""
 
 from __future__ import annotations
 
-import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from hybridnav.control.ekm import EkmModel, EkmSettings
-from hybridnav.protocols import SimBackend
-from hybridnav.robot.spec import RobotSpec
-from hybridnav.runtime.scheduler import RunResult
-from hybridnav.signals import FloatArray, Pose
+from hybridnav.signals import FloatArray
 from hybridnav.sim.noise import NoiseRows
-from hybridnav.trials.assessment import (
-    ReachingMetrics,
-    TargetOutcomes,
-    evaluate_trial,
-    run_test,
-)
+from hybridnav.trials.arena import Arena
+from hybridnav.trials.assessment import ReachingMetrics, TargetOutcomes
 from hybridnav.trials.protocol import (
-    Arena,
     ProtocolSettings,
-    TargetSequence,
     TrialStreams,
-    disc_targets,
-    parallel_map,
+    training_targets,
+    trial_test_inputs,
 )
-from hybridnav.world.model import World
 
 
 @dataclass(slots=True, eq=False)
@@ -57,19 +53,10 @@ class TrialState:
     curve: list[ReachingMetrics] = field(default_factory=list)
 
 
-def start_trial(
-    settings: EkmSettings,
-    arena: Arena,
-    streams: TrialStreams,
-    init_model: EkmModel | None = None,
-) -> TrialState:
-    """A trial at step 0: the initial map (or a copy of ``init_model``), robot at the origin."""
+def start_trial(model: EkmModel, arena: Arena, streams: TrialStreams) -> TrialState:
+    """A trial at step 0 that trains ``model`` in place, the robot at the origin."""
     from hybridnav.trials import _kernel as kernel
 
-    if init_model is not None:
-        model = init_model.copy()
-    else:
-        model = EkmModel.initial(settings, streams.generator("init"))
     sim_rng, sense_rng = streams.generator("run").spawn(2)
     rows = NoiseRows(sim_rng, 2, arena.n_ir)
     rows.take()  # the backend's reset reads the IR sensors once
@@ -85,12 +72,6 @@ def start_trial(
         explore_rng=streams.generator("explore"),
         explore_pending=np.empty((0, 2)),
     )
-
-
-def training_targets(streams: TrialStreams, protocol: ProtocolSettings) -> FloatArray:
-    """The trial's whole sequence of random training targets (one more than steps)."""
-    rng = streams.generator("targets")
-    return disc_targets(rng, protocol.train_steps + 1, protocol.train_disc_radius_m)
 
 
 def train_until(
@@ -165,165 +146,132 @@ def _topped_up(pending: FloatArray, rng: np.random.Generator, need: int) -> Floa
     return np.concatenate([pending, rng.standard_normal((need - len(pending), 2))])
 
 
-@dataclass(frozen=True, slots=True, eq=False)
-class TrialJob:
-    """One training trial, as handed to a worker process (everything picklable).
-
-    Attributes:
-        settings: the EKM's hyperparameters.
-        arena: the packed robot and training world.
-        protocol: the §3.1 rules.
-        seed, trial: which random streams (:meth:`TrialStreams.of`).
-        init_model: continue from this map (``init_model=PATH``) instead of a fresh one.
-        checkpoint: where to keep this trial's checkpoint after every test; None: nowhere.
-        fingerprint: identifies the configuration; a checkpoint from another is refused.
-        resume: continue from ``checkpoint`` if it exists.
-        stop_after_step: end early once this step is trained and checkpointed (tests).
-        final_evaluation: after training, also test the oracles on the final test's
-            targets (what :func:`evaluate` does), in the same worker.
-    """
-
-    settings: EkmSettings
-    arena: Arena
-    protocol: ProtocolSettings
-    seed: int
-    trial: int
-    init_model: EkmModel | None = None
-    checkpoint: str | None = None
-    fingerprint: str = ""
-    resume: bool = False
-    stop_after_step: int | None = None
-    final_evaluation: bool = False
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class TrialOutcome:
-    """A finished (or deliberately stopped) trial: its map and its training curve."""
-
-    trial: int
-    model: EkmModel
-    steps_done: int
-    curve_steps: list[int]
-    curve: list[ReachingMetrics]
-    train_s: float
-    test_s: float
-    final: tuple[TargetOutcomes, TargetOutcomes, TargetOutcomes] | None = None
-
-
-def run_trial(job: TrialJob, progress: bool = False) -> TrialOutcome:
-    """Train one trial, testing at every test step and checkpointing after each test.
-
-    ``progress``: report the steps done and each test's E (:func:`hybridnav.progress.report`).
-    """
-    import time
-
-    from hybridnav.io.ekm_file import read_checkpoint, write_checkpoint
-    from hybridnav.progress import counter, report
-
-    streams = TrialStreams.of(job.seed, job.trial)
-    protocol = job.protocol
-    state = None
-    if job.resume and job.checkpoint and os.path.exists(job.checkpoint):
-        state = read_checkpoint(job.checkpoint, job.fingerprint, job.settings, job.arena, streams)
-    if state is None:
-        state = start_trial(job.settings, job.arena, streams, job.init_model)
-    targets = training_targets(streams, protocol)
-    train_s = test_s = 0.0
-    last_test = None
-    key, total = f"{job.settings.mapping} trial {job.trial}", protocol.train_steps
-    chunk = counter(key, total) if progress else None
-    for step in protocol.test_steps():
-        if step < state.steps_done or (step in state.curve_steps):
-            continue
-        t0 = time.perf_counter()
-        train_until(state, step, targets, job.arena, protocol, on_chunk=chunk)
-        t1 = time.perf_counter()
-        last_test = run_test(state.model, job.arena, protocol, streams)
-        metrics = ReachingMetrics.of([last_test])
-        test_s += time.perf_counter() - t1
-        train_s += t1 - t0
-        state.curve_steps.append(step)
-        state.curve.append(metrics)
-        if progress:
-            report(
-                key,
-                step,
-                total,
-                f"{key}: step {step:>7d}/{total}  E = "
-                f"{1000 * metrics.mean_positioning_error_m:.2f} mm",
-            )
-        if job.checkpoint:
-            write_checkpoint(job.checkpoint, state, job.fingerprint)
-        if job.stop_after_step is not None and step >= job.stop_after_step:
-            break
-    final = None
-    if job.final_evaluation:
-        # the last test of training is the final test of the map: only the oracles remain
-        final = evaluate_trial(
-            (state.model, job.arena, protocol, job.seed, job.trial), ekm=last_test
-        )
-    return TrialOutcome(
-        trial=job.trial,
-        model=state.model,
-        steps_done=state.steps_done,
-        curve_steps=list(state.curve_steps),
-        curve=list(state.curve),
-        train_s=train_s,
-        test_s=test_s,
-        final=final,
-    )
-
-
-def _run_trial_reporting(job: TrialJob) -> TrialOutcome:
-    return run_trial(job, progress=True)
-
-
-def _run_trial_quietly(job: TrialJob) -> TrialOutcome:
-    return run_trial(job)
-
-
-def run_trials(jobs: Sequence[TrialJob], workers: int, progress: bool = True) -> list[TrialOutcome]:
-    """Run trials, in parallel processes when ``workers`` > 1, in the order given.
-
-    ``progress`` reports steps and a line per test from wherever the trial runs.
-    """
-    return parallel_map(_run_trial_reporting if progress else _run_trial_quietly, jobs, workers)
-
-
-def train_in_runtime(
+def run_test(
     model: EkmModel,
-    robot: RobotSpec,
-    world: World,
+    arena: Arena,
     protocol: ProtocolSettings,
     streams: TrialStreams,
-    steps: int,
-    sim: SimBackend | None = None,
-) -> RunResult:
-    """``steps`` training steps of ``model`` (in place) by the runtime itself.
+    reacher: str = "ekm",
+) -> TargetOutcomes:
+    """One §3.1 test of ``model`` (or of an oracle) with learning off."""
+    from hybridnav.trials import _kernel as kernel
 
-    The reference :func:`train_until` must match: the trial's targets as checkpoints, each
-    given up after ``train_step_cap`` ticks, no avoider, beta = 1, learning on, the trial's
-    run and exploration streams.  ``sim`` defaults to the kinematic backend.
-    """
-    from hybridnav.control.avoid import NoAvoider
-    from hybridnav.control.ekm import EKMReacher
-    from hybridnav.control.fusion import WeightedFusion
-    from hybridnav.runtime.rules import RuntimeSettings
-    from hybridnav.runtime.scheduler import Runtime
-    from hybridnav.sim.kinematic import KinematicBackend
-
-    runtime = Runtime(
-        sim or KinematicBackend(),
-        TargetSequence(training_targets(streams, protocol)),
-        EKMReacher.from_model(model, streams.generator("explore")),
-        NoAvoider(),
-        WeightedFusion(1.0),
-        robot,
-        RuntimeSettings(
-            checkpoint_tolerance_m=protocol.train_tolerance_m,
-            goal_tolerance_m=protocol.train_tolerance_m,
-            checkpoint_step_cap=protocol.train_step_cap,
-            learn=True,
-        ),
+    targets, motor_rng, sense = trial_test_inputs(protocol, streams)
+    n = len(targets)
+    # enough draws for every target to hit the cap and then coast for the longest allowed
+    per_target = protocol.test_step_cap * arena.chunks_per_step + 257
+    motor = motor_rng.standard_normal((n * per_target, 2))
+    eps = np.array(protocol.epsilons_m)
+    out = TargetOutcomes.empty(n, len(eps))
+    state = np.zeros(kernel.N_STATE)
+    kernel.test_kernel(
+        state,
+        kernel.REACHERS[reacher],
+        model.sensory_weights,
+        model.control_matrices,
+        model.direct_outputs,
+        model.packed,
+        arena.robot,
+        arena.sensing_noise,
+        targets,
+        kernel.STOP_RULES[protocol.stop_rule],
+        protocol.stop_radius_m,
+        protocol.stop_speed_mps,
+        protocol.test_step_cap,
+        eps,
+        motor,
+        sense,
+        arena.chunks_per_step,
+        arena.chunk_ms,
+        arena.substep_ms,
+        protocol.oracle_grid,
+        out.final_m,
+        out.closest_m,
+        out.first_steps,
+        out.ticks,
+        out.capped,
+        out.legs_m,
     )
-    return runtime.run(world, streams.generator("run"), steps * 1024, start=Pose(0.0, 0.0, 0.0))
+    return out
+
+
+class CompiledEngine:
+    """One trial in the compiled loops (an :class:`~hybridnav.trials.engine.Engine`)."""
+
+    def __init__(
+        self, state: TrialState, arena: Arena, protocol: ProtocolSettings, streams: TrialStreams
+    ) -> None:
+        self.state = state
+        self.arena = arena
+        self.protocol = protocol
+        self.streams = streams
+        self.targets = training_targets(streams, protocol)
+
+    @property
+    def model(self) -> EkmModel:
+        """The map, trained in place."""
+        return self.state.model
+
+    @property
+    def steps_done(self) -> int:
+        """Training steps so far."""
+        return self.state.steps_done
+
+    @property
+    def curve_steps(self) -> list[int]:
+        """The steps the tests so far ran at."""
+        return self.state.curve_steps
+
+    @property
+    def curve(self) -> list[ReachingMetrics]:
+        """The tests so far."""
+        return self.state.curve
+
+    def train_until(self, step: int, on_steps: Callable[[int], None] | None = None) -> list[str]:
+        """Train up to ``step``, a compiled chunk at a time; no warnings (no walls here)."""
+        train_until(self.state, step, self.targets, self.arena, self.protocol, on_chunk=on_steps)
+        return []
+
+    def test(self, reacher: str = "ekm") -> TargetOutcomes:
+        """The §3.1 test in the compiled test loop."""
+        return run_test(self.model, self.arena, self.protocol, self.streams, reacher)
+
+    def save(self, path: str, fingerprint: str) -> None:
+        """Keep the trial's state in a checkpoint file."""
+        from hybridnav.trials.checkpoint import write_checkpoint
+
+        write_checkpoint(path, self.state, fingerprint)
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class CompiledKinematic:
+    """The compiled kinematic loops as a :class:`~hybridnav.trials.engine.Testbed`."""
+
+    arena: Arena
+    label: str = ""
+    sim: str = "kinematic"
+
+    def engine(
+        self, model: EkmModel, protocol: ProtocolSettings, streams: TrialStreams
+    ) -> CompiledEngine:
+        """An engine training ``model`` in place from step 0."""
+        return CompiledEngine(
+            start_trial(model, self.arena, streams), self.arena, protocol, streams
+        )
+
+    def resume(
+        self,
+        path: str,
+        fingerprint: str,
+        settings: EkmSettings,
+        protocol: ProtocolSettings,
+        streams: TrialStreams,
+    ) -> CompiledEngine:
+        """The engine a checkpoint kept; one from another configuration is refused."""
+        from hybridnav.trials.checkpoint import read_checkpoint
+
+        state = read_checkpoint(path, fingerprint, settings, self.arena, streams)
+        return CompiledEngine(state, self.arena, protocol, streams)

@@ -1,12 +1,9 @@
-"""The paper's §3.1 protocol: its rules, random streams and training arena.
+"""The paper's §3.1 protocol: its rules, its random streams and its targets.
 
-A trial (:mod:`hybridnav.trials.compiled`) trains one EKM from the origin of an
-obstacle-free world on a sequence of random targets (``train_steps`` ticks of 1.024 s) and
-tests it (:mod:`hybridnav.trials.assessment`) with learning off every
-``test_interval_steps``: from the origin, ``test_targets`` random targets in sequence, each
-until the robot stops.  Both run in the compiled loops of
-:mod:`hybridnav.trials._kernel`; a test checks that training there and in the
-runtime give identical arrays.  Trials run in parallel processes.
+A trial (:mod:`hybridnav.trials.engine`) trains one EKM from the origin of an obstacle-free
+world on a sequence of random targets (``train_steps`` ticks of 1.024 s) and tests it with
+learning off every ``test_interval_steps``: from the origin, ``test_targets`` random targets
+in sequence, each until the robot stops.  Trials run in parallel processes.
 
 Random streams: each trial's :class:`numpy.random.SeedSequence` (from the seed and the trial
 number) spawns the initial map's, the training targets', the run's (simulator and sensing
@@ -20,18 +17,13 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, fields
-from multiprocessing import get_context
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 
 from hybridnav.errors import HybridNavError, check_number, closest, reject_unknown_keys
-from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import FloatArray
-from hybridnav.world.geometry import solid_geometry
 from hybridnav.world.model import World
 
 STOP_RULES = ("radius", "coast")
@@ -143,12 +135,14 @@ class TrialStreams:
     run: np.random.SeedSequence
     test: np.random.SeedSequence
     explore: np.random.SeedSequence
+    trial: int = 0
+    """Which trial they are, for messages."""
 
     @classmethod
     def of(cls, seed: int, trial: int) -> TrialStreams:
         """Trial ``trial``'s streams under ``seed``."""
         children = np.random.SeedSequence([seed, trial]).spawn(5)
-        return cls(*children)
+        return cls(*children, trial=trial)
 
     def generator(self, name: str) -> np.random.Generator:
         """A new generator on stream ``name``, the same every time.
@@ -163,58 +157,24 @@ class TrialStreams:
         return np.random.default_rng(fresh)
 
 
-@dataclass(frozen=True, slots=True)
-class Arena:
-    """What the compiled loops need of the robot and the training world."""
+def training_targets(streams: TrialStreams, protocol: ProtocolSettings) -> FloatArray:
+    """The trial's whole sequence of random training targets (one more than steps)."""
+    rng = streams.generator("targets")
+    return disc_targets(rng, protocol.train_steps + 1, protocol.train_disc_radius_m)
 
-    robot: FloatArray
-    sensing_noise: FloatArray
-    segments: FloatArray
-    circles: FloatArray
-    n_ir: int
-    substep_ms: int
-    chunk_ms: int
-    chunks_per_step: int
 
-    @classmethod
-    def of(
-        cls,
-        robot: RobotSpec,
-        world: World,
-        substep_ms: int,
-        contact: str,
-        reach_period_ms: int,
-        avoid_period_ms: int,
-    ) -> Arena:
-        """Pack ``robot`` and ``world`` for the kinematic model the loops share with the backend."""
-        from hybridnav.sim.kinematic import _packed_params
+def trial_test_inputs(
+    protocol: ProtocolSettings, streams: TrialStreams
+) -> tuple[FloatArray, np.random.Generator, FloatArray]:
+    """A test's targets, its simulator's generator and its sensing draws (one per tick).
 
-        if world.moving_obstacles:
-            raise HybridNavError(
-                f"{world.source}: the training world must not have moving obstacles"
-            )
-        if reach_period_ms % avoid_period_ms or avoid_period_ms % substep_ms:
-            raise HybridNavError(
-                f"runtime.reach_period_ms={reach_period_ms} must be a multiple of "
-                f"runtime.avoid_period_ms={avoid_period_ms}, a multiple of sim.substep_ms={substep_ms}"
-            )
-        geometry = solid_geometry(world)
-        noise = robot.noise_scale()
-        return cls(
-            robot=_packed_params(robot, contact),
-            sensing_noise=np.array(
-                [
-                    noise * robot.checkpoint_direction_noise_rad,
-                    noise * robot.checkpoint_distance_noise_rel,
-                ]
-            ),
-            segments=np.ascontiguousarray(geometry.segments[:, :4]),
-            circles=np.ascontiguousarray(geometry.circles[:, :3]),
-            n_ir=robot.n_ir,
-            substep_ms=substep_ms,
-            chunk_ms=avoid_period_ms,
-            chunks_per_step=reach_period_ms // avoid_period_ms,
-        )
+    Made afresh from the trial's test stream, so every test of a trial is the same test.
+    """
+    targets_rng, motor_rng, sense_rng = streams.generator("test").spawn(3)
+    n = protocol.test_targets
+    targets = disc_targets(targets_rng, n, protocol.test_disc_radius_m)
+    sense = sense_rng.standard_normal((n * (protocol.test_step_cap + 1), 2))
+    return targets, motor_rng, sense
 
 
 class TargetSequence:
@@ -231,42 +191,3 @@ class TargetSequence:
         """The targets, whatever the world, start and goal."""
         del world, start, goal_xy_m
         return self.targets_m
-
-
-T = TypeVar("T")
-R = TypeVar("R")
-
-
-def parallel_map(
-    fn: Callable[[T], R],
-    items: Sequence[T],
-    workers: int,
-    on_result: Callable[[int], None] | None = None,
-) -> list[R]:
-    """``[fn(item) for item in items]``, in up to ``workers`` processes when worth it.
-
-    Processes are spawned, not forked: a forked child of a process that holds numba's or
-    Hydra's threads can hang.  ``fn`` must be a module-level function.  Workers report to
-    this process's progress display; ``on_result(k)`` is called here with the number of
-    results so far, as they come (in order).
-    """
-    from hybridnav.progress import attach_worker, worker_sink
-
-    results: list[R] = []
-    if workers <= 1 or len(items) <= 1:
-        for item in items:
-            results.append(fn(item))
-            if on_result is not None:
-                on_result(len(results))
-        return results
-    with ProcessPoolExecutor(
-        min(workers, len(items)),
-        mp_context=get_context("spawn"),
-        initializer=attach_worker,
-        initargs=(worker_sink(),),
-    ) as pool:
-        for result in pool.map(fn, items):
-            results.append(result)
-            if on_result is not None:
-                on_result(len(results))
-    return results

@@ -15,16 +15,16 @@ from hydra import compose, initialize_config_dir
 from hybridnav.app.figures import draw_figures
 from hybridnav.app.training import (
     _fingerprint,
-    build_arena,
     build_ekm_settings,
     build_protocol,
+    build_testbed,
     evaluate_model,
     train,
 )
 from hybridnav.errors import HybridNavError
 from hybridnav.io.ekm_file import ModelFile, read_model
 from hybridnav.resources import data_dir
-from hybridnav.trials.compiled import TrialJob, run_trial
+from hybridnav.trials.engine import TrialJob, run_trial
 
 TINY = (
     "protocol=smoke",
@@ -253,12 +253,12 @@ def test_init_model_trial_picks_the_trial(runs, tmp_path: Path) -> None:
 def _kill_after(cfg: Any, out: Path, step: int) -> None:
     """What a killed ``train`` leaves: each trial's checkpoint after its test at ``step``."""
     fingerprint = _fingerprint(cfg)
-    settings, arena, protocol = build_ekm_settings(cfg), build_arena(cfg), build_protocol(cfg)
+    settings, testbed, protocol = build_ekm_settings(cfg), build_testbed(cfg), build_protocol(cfg)
     for r in range(protocol.n_trials):
         partial = run_trial(
             TrialJob(
+                testbed=testbed,
                 settings=settings,
-                arena=arena,
                 protocol=protocol,
                 seed=int(cfg.seed),
                 trial=r,

@@ -1,4 +1,4 @@
-"""Model files (ekm.h5) and training checkpoints: exact round trips, one-line errors, atomicity."""
+"""Model files (ekm.h5): exact round trips, one-line errors, atomicity."""
 
 from __future__ import annotations
 
@@ -13,20 +13,9 @@ import pytest
 
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.errors import HybridNavError
-from hybridnav.io.ekm_file import (
-    Curve,
-    read_checkpoint,
-    read_model,
-    write_checkpoint,
-    write_model,
-)
-from hybridnav.io.files import atomic_write_text
+from hybridnav.io.ekm_file import Curve, read_model, write_model
 from hybridnav.io.provenance import provenance
-from hybridnav.robot.spec import RobotSpec
-from hybridnav.trials.assessment import ReachingMetrics, run_test
-from hybridnav.trials.compiled import start_trial, train_until, training_targets
-from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
-from hybridnav.world.files import load_world, resolve_world
+from hybridnav.trials.assessment import ReachingMetrics
 
 PROV = provenance("cfg: 1\n", 3)
 ARRAYS = ("lattice", "sensory_weights", "control_matrices", "direct_outputs")
@@ -332,114 +321,3 @@ def test_unstackable_models_leave_the_old_model_and_no_temporary_files(tmp_path:
         write_model(path, [*_models(1), small], PROV, 10)
     assert path.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["ekm.h5"]
-
-
-# -- training checkpoints ---------------------------------------------------------------------
-
-
-@pytest.fixture(scope="module")
-def arena() -> Arena:
-    return Arena.of(RobotSpec(), load_world(resolve_world("open_field")), 8, "slide", 1024, 128)
-
-
-PROTOCOL = ProtocolSettings(n_trials=1, train_steps=200, chunk_steps=64, test_targets=3)
-
-
-def test_checkpoint_round_trip_continues_bit_for_bit(tmp_path: Path, arena: Arena) -> None:
-    settings = EkmSettings(exploration_initial_mps=0.02, exploration_final_mps=0.002)
-    streams = TrialStreams.of(4, 1)
-    targets = training_targets(streams, PROTOCOL)
-    state = start_trial(settings, arena, streams)
-    state.curve_steps.append(0)
-    state.curve.append(ReachingMetrics.of([run_test(state.model, arena, PROTOCOL, streams)]))
-    train_until(state, 150, targets, arena, PROTOCOL)
-    path = tmp_path / "trial_0.h5"
-    write_checkpoint(path, state, "fingerprint-a")
-    assert [p.name for p in tmp_path.iterdir()] == ["trial_0.h5"]
-    restored = read_checkpoint(path, "fingerprint-a", settings, arena, streams)
-    assert restored.steps_done == 150
-    assert restored.model.updates == state.model.updates
-    assert restored.curve_steps == [0]
-    assert restored.curve[0].mean_positioning_error_m == state.curve[0].mean_positioning_error_m
-    np.testing.assert_array_equal(
-        restored.curve[0].time_to_target_steps_per_m, state.curve[0].time_to_target_steps_per_m
-    )
-    np.testing.assert_array_equal(restored.kernel_state, state.kernel_state)
-    train_until(state, 200, targets, arena, PROTOCOL)
-    train_until(restored, 200, targets, arena, PROTOCOL)
-    for name in ARRAYS:
-        np.testing.assert_array_equal(getattr(restored.model, name), getattr(state.model, name))
-    np.testing.assert_array_equal(restored.kernel_state, state.kernel_state)
-    assert restored.model.updates == state.model.updates
-    assert restored.steps_done == state.steps_done == 200
-
-
-def test_checkpoint_from_another_configuration_is_refused(tmp_path: Path, arena: Arena) -> None:
-    settings = EkmSettings()
-    streams = TrialStreams.of(4, 0)
-    state = start_trial(settings, arena, streams)
-    state.curve_steps.append(0)
-    state.curve.append(_metrics(0.2))
-    path = tmp_path / "trial_0.h5"
-    write_checkpoint(path, state, "fingerprint-a")
-    with pytest.raises(HybridNavError, match="fingerprint") as err:
-        read_checkpoint(path, "fingerprint-b", settings, arena, streams)
-    assert str(path) in str(err.value)
-    with pytest.raises(HybridNavError, match=r"schema: expected hybridnav\.ekm_checkpoint"):
-        read_checkpoint(_write(tmp_path / "ekm.h5"), "fingerprint-a", settings, arena, streams)
-
-
-def test_checkpoint_before_the_first_test(tmp_path: Path, arena: Arena) -> None:
-    settings = EkmSettings()
-    streams = TrialStreams.of(4, 0)
-    state = start_trial(settings, arena, streams)
-    train_until(state, 64, training_targets(streams, PROTOCOL), arena, PROTOCOL)
-    write_checkpoint(tmp_path / "trial_0.h5", state, "f")
-    restored = read_checkpoint(tmp_path / "trial_0.h5", "f", settings, arena, streams)
-    assert restored.steps_done == 64
-    assert restored.curve == []
-
-
-# -- small text files -------------------------------------------------------------------------
-
-
-def test_atomic_write_text_writes_and_replaces_without_leftovers(tmp_path: Path) -> None:
-    path = tmp_path / "sub" / "metrics.json"
-    assert atomic_write_text(path, "first\n") == path
-    assert path.read_text() == "first\n"
-    atomic_write_text(path, "second ü\n")
-    assert path.read_text(encoding="utf-8") == "second ü\n"
-    assert [p.name for p in path.parent.iterdir()] == ["metrics.json"]
-    assert path.stat().st_mode & 0o777 == 0o644
-
-
-def test_atomic_write_text_to_an_unwritable_target_is_a_user_error(tmp_path: Path) -> None:
-    blocker = tmp_path / "a_file"
-    blocker.write_text("x")
-    target = blocker / "metrics.json"
-    with pytest.raises(HybridNavError, match="cannot write") as err:
-        atomic_write_text(target, "{}\n")
-    assert str(target) in str(err.value)
-    assert "\n" not in str(err.value)
-    assert [p.name for p in tmp_path.iterdir()] == ["a_file"]
-
-
-def test_atomic_write_text_failure_keeps_the_old_file(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    import os
-
-    path = tmp_path / "metrics.json"
-    atomic_write_text(path, "old\n")
-
-    def boom(*args: object) -> None:
-        raise OSError("no rename today")
-
-    monkeypatch.setattr(os, "replace", boom)
-    with pytest.raises(
-        HybridNavError, match=r"metrics.json: cannot write the file \(no rename today\)"
-    ):
-        atomic_write_text(path, "new\n")
-    monkeypatch.undo()
-    assert path.read_text() == "old\n"
-    assert [p.name for p in tmp_path.iterdir()] == ["metrics.json"]

@@ -13,17 +13,12 @@ from cli_helpers import hnav
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.io.ekm_file import read_model
 from hybridnav.robot.spec import RobotSpec
-from hybridnav.sim.kinematic import KinematicBackend
-from hybridnav.trials.assessment import ReachingMetrics, run_test
-from hybridnav.trials.backend import (
-    BackendArena,
-    BackendTrainer,
-    BackendTrialJob,
-    run_backend_trial,
-    run_test_on_backend,
-)
-from hybridnav.trials.compiled import start_trial, train_until, training_targets
-from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
+from hybridnav.trials.arena import Arena
+from hybridnav.trials.assessment import ReachingMetrics
+from hybridnav.trials.backend import OnBackend, run_test_on_backend
+from hybridnav.trials.compiled import run_test, start_trial, train_until
+from hybridnav.trials.engine import TrialJob, run_trial
+from hybridnav.trials.protocol import ProtocolSettings, TrialStreams, training_targets
 from hybridnav.world.files import load_world, resolve_world
 from hybridnav.world.model import World
 
@@ -39,7 +34,7 @@ def _trained_model(world: World, steps: int = 3000) -> EkmModel:
     protocol = ProtocolSettings(n_trials=1, train_steps=steps)
     arena = Arena.of(RobotSpec(), world, 8, "slide", 1024, 128)
     streams = TrialStreams.of(0, 0)
-    trial = start_trial(settings, arena, streams)
+    trial = start_trial(EkmModel.initial(settings, streams.generator("init")), arena, streams)
     train_until(trial, steps, training_targets(streams, protocol), arena, protocol)
     return trial.model
 
@@ -57,17 +52,16 @@ def test_backend_training_on_kinematic_is_the_compiled_loop(
     protocol = ProtocolSettings(n_trials=1, train_steps=300, chunk_steps=77)
     arena = Arena.of(RobotSpec(), open_field, 8, "slide", 1024, 128)
     streams = TrialStreams.of(3, 0)
-    trial = start_trial(settings, arena, streams)
+    trial = start_trial(EkmModel.initial(settings, streams.generator("init")), arena, streams)
     reference = trial.model.copy()
     train_until(trial, 300, training_targets(streams, protocol), arena, protocol)
 
-    trainer = BackendTrainer(
-        reference, KinematicBackend(), RobotSpec(), open_field, protocol, streams, 128, 8
-    )
-    trainer.train_until(120)
-    trainer.train_until(300)
-    trainer.close()
-    assert trainer.steps_done == 300
+    testbed = OnBackend({"name": "kinematic"}, RobotSpec(), open_field, arena)
+    engine = testbed.engine(reference, protocol, streams)
+    engine.train_until(120)
+    engine.train_until(300)
+    engine.close()
+    assert engine.steps_done == 300
     assert reference.updates == trial.model.updates == 299
     np.testing.assert_array_equal(reference.sensory_weights, trial.model.sensory_weights)
     np.testing.assert_array_equal(reference.control_matrices, trial.model.control_matrices)
@@ -82,7 +76,7 @@ def test_backend_test_on_kinematic_follows_the_compiled_test(open_field: World) 
     streams = TrialStreams.of(0, 0)
     compiled = run_test(model, arena, protocol, streams)
     backend = run_test_on_backend(
-        model, BackendArena({"name": "kinematic"}, robot, open_field, arena), protocol, streams
+        model, OnBackend({"name": "kinematic"}, robot, open_field, arena), protocol, streams
     )
     np.testing.assert_array_equal(backend.legs_m, compiled.legs_m)
     np.testing.assert_array_equal(backend.ticks, compiled.ticks)
@@ -104,7 +98,7 @@ def test_oracle_runs_on_a_backend(open_field: World) -> None:
     model = _trained_model(open_field, steps=200)
     robot = RobotSpec()
     arena = Arena.of(robot, open_field, 8, "slide", 1024, 128)
-    where = BackendArena({"name": "kinematic"}, robot, open_field, arena)
+    where = OnBackend({"name": "kinematic"}, robot, open_field, arena)
     protocol = ProtocolSettings(test_targets=4)
     oracle = run_test_on_backend(model, where, protocol, TrialStreams.of(1, 0), "oracle")
     # the model-predictive oracle stops within a few millimetres of every target
@@ -118,9 +112,11 @@ def test_backend_trial_fine_tunes_a_copy(open_field: World) -> None:
     protocol = ProtocolSettings(
         n_trials=1, train_steps=40, test_interval_steps=20, test_targets=3, workers=1
     )
-    where = BackendArena({"name": "kinematic"}, robot, open_field, arena)
+    where = OnBackend({"name": "kinematic"}, robot, open_field, arena)
     before = model.copy()
-    outcome = run_backend_trial(BackendTrialJob(model.settings, where, protocol, 0, 0, model))
+    outcome = run_trial(
+        TrialJob(where, model.settings, protocol, 0, 0, model, final_evaluation=True)
+    )
     assert outcome.curve_steps == [0, 20, 40]
     assert outcome.steps_done == 40
     assert outcome.model.updates == model.updates + 39
@@ -194,19 +190,19 @@ def test_a_pinned_trial_is_warned_about(open_field: World) -> None:
     protocol = ProtocolSettings(
         n_trials=1, train_steps=20, test_interval_steps=20, test_targets=1, test_step_cap=2
     )
-    where = BackendArena({"name": "kinematic"}, robot, box, arena)
+    where = OnBackend({"name": "kinematic"}, robot, box, arena)
     lines: list[str] = []
-    run_backend_trial(BackendTrialJob(EkmSettings(), where, protocol, 0, 0), lines.append)
+    run_trial(TrialJob(where, EkmSettings(), protocol, 0, 0), lines.append)
     warnings = [line for line in lines if line.startswith("warning: trial 0 was against a surface")]
     assert len(warnings) == 1, lines
     assert "steps 0-20" in warnings[0]
     assert "world=open_field_large" in warnings[0]
     # and an open field gives none
     lines.clear()
-    where = BackendArena(
+    where = OnBackend(
         {"name": "kinematic"}, robot, open_field, Arena.of(robot, open_field, 8, "slide", 1024, 128)
     )
-    run_backend_trial(BackendTrialJob(EkmSettings(), where, protocol, 0, 0), lines.append)
+    run_trial(TrialJob(where, EkmSettings(), protocol, 0, 0), lines.append)
     assert not [line for line in lines if line.startswith("warning")], lines
 
 

@@ -8,21 +8,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hybridnav.control.ekm import EkmSettings
+from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.errors import HybridNavError
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.runtime.events import EventKind
-from hybridnav.trials.assessment import ReachingMetrics, run_test
-from hybridnav.trials.compiled import (
-    TrialJob,
-    run_trial,
-    run_trials,
-    start_trial,
-    train_in_runtime,
-    train_until,
-    training_targets,
-)
-from hybridnav.trials.protocol import Arena, ProtocolSettings, TrialStreams
+from hybridnav.trials.arena import Arena
+from hybridnav.trials.assessment import ReachingMetrics
+from hybridnav.trials.backend import train_in_runtime
+from hybridnav.trials.compiled import CompiledKinematic, run_test, start_trial, train_until
+from hybridnav.trials.engine import TrialJob, run_trial, run_trials
+from hybridnav.trials.protocol import ProtocolSettings, TrialStreams, training_targets
 from hybridnav.world.files import load_world, resolve_world
 
 
@@ -33,6 +28,11 @@ def open_field():  # type: ignore[no-untyped-def]
 
 def _arena(world, robot: RobotSpec | None = None) -> Arena:  # type: ignore[no-untyped-def]
     return Arena.of(robot or RobotSpec(), world, 8, "slide", 1024, 128)
+
+
+def _start(settings: EkmSettings, arena: Arena, streams: TrialStreams):  # type: ignore[no-untyped-def]
+    """A trial at step 0 with the untrained map of its init stream."""
+    return start_trial(EkmModel.initial(settings, streams.generator("init")), arena, streams)
 
 
 @pytest.mark.parametrize(
@@ -53,7 +53,7 @@ def test_compiled_training_gives_the_runtimes_arrays(
     protocol = ProtocolSettings(n_trials=1, train_steps=steps, chunk_steps=77)
     arena = _arena(open_field)
     streams = TrialStreams.of(3, 0)
-    trial = start_trial(settings, arena, streams)
+    trial = _start(settings, arena, streams)
     reference = trial.model.copy()
     targets = training_targets(streams, protocol)
     trace = np.zeros((steps, 5))
@@ -70,7 +70,7 @@ def test_compiled_training_gives_the_runtimes_arrays(
     np.testing.assert_array_equal(reference.direct_outputs, trial.model.direct_outputs)
     # and it learned something: the map moved away from its initial grid
     assert not np.array_equal(
-        trial.model.sensory_weights, start_trial(settings, arena, streams).model.sensory_weights
+        trial.model.sensory_weights, _start(settings, arena, streams).model.sensory_weights
     )
 
 
@@ -81,7 +81,7 @@ def test_the_test_is_fixed_and_leaves_training_alone(open_field) -> None:
     arena = _arena(open_field)
     streams = TrialStreams.of(1, 0)
     targets = training_targets(streams, protocol)
-    a, b = start_trial(settings, arena, streams), start_trial(settings, arena, streams)
+    a, b = _start(settings, arena, streams), _start(settings, arena, streams)
     train_until(a, 400, targets, arena, protocol)
     train_until(b, 200, targets, arena, protocol)
     first = run_test(b.model, arena, protocol, streams)
@@ -94,7 +94,7 @@ def test_the_test_is_fixed_and_leaves_training_alone(open_field) -> None:
 def test_oracle_reaches_every_target_precisely(open_field) -> None:
     """The oracle floor: every target within 25 mm, E of a couple of millimetres, no cap."""
     protocol = ProtocolSettings(n_trials=1, test_targets=10)
-    model = start_trial(EkmSettings(), _arena(open_field), TrialStreams.of(0, 0)).model
+    model = _start(EkmSettings(), _arena(open_field), TrialStreams.of(0, 0)).model
     result = run_test(model, _arena(open_field), protocol, TrialStreams.of(0, 0), "oracle")
     metrics = ReachingMetrics.of([result])
     assert metrics.capped_fraction == 0.0
@@ -123,7 +123,9 @@ def test_ci_sized_training_learns_to_reach(open_field) -> None:
     protocol = ProtocolSettings(
         n_trials=1, train_steps=3000, test_interval_steps=3000, test_targets=20
     )
-    outcome = run_trial(TrialJob(EkmSettings(), _arena(open_field), protocol, seed=0, trial=0))
+    outcome = run_trial(
+        TrialJob(CompiledKinematic(_arena(open_field)), EkmSettings(), protocol, seed=0, trial=0)
+    )
     untrained, trained = outcome.curve[0], outcome.curve[-1]
     k = protocol.epsilons_m.index(0.025)
     assert outcome.curve_steps == [0, 3000]
@@ -137,7 +139,7 @@ def test_resumed_trial_is_bit_identical(open_field, tmp_path: Path) -> None:
         n_trials=1, train_steps=900, test_interval_steps=300, test_targets=4, chunk_steps=128
     )
     arena = _arena(open_field)
-    job = TrialJob(EkmSettings(), arena, protocol, seed=5, trial=0)
+    job = TrialJob(CompiledKinematic(arena), EkmSettings(), protocol, seed=5, trial=0)
     whole = run_trial(job)
     checkpointed = replace(job, checkpoint=str(tmp_path / "trial_0.h5"), fingerprint="f")
     partial = run_trial(replace(checkpointed, stop_after_step=300))
@@ -186,7 +188,14 @@ def test_paper_scale_protocol_meets_the_targets(open_field) -> None:
     found = {}
     for name, settings in (("indirect", EkmSettings()), ("direct", direct)):
         jobs = [
-            TrialJob(settings, _arena(open_field), protocol, 0, r, final_evaluation=True)
+            TrialJob(
+                CompiledKinematic(_arena(open_field)),
+                settings,
+                protocol,
+                0,
+                r,
+                final_evaluation=True,
+            )
             for r in range(protocol.n_trials)
         ]
         outcomes = run_trials(jobs, protocol.n_workers(), progress=False)

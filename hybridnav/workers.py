@@ -1,0 +1,46 @@
+"""Work spread over processes, reporting to this process's progress display."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from typing import TypeVar
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+def parallel_map(
+    fn: Callable[[T], R],
+    items: Sequence[T],
+    workers: int,
+    on_result: Callable[[int], None] | None = None,
+) -> list[R]:
+    """``[fn(item) for item in items]``, in up to ``workers`` processes when worth it.
+
+    Processes are spawned, not forked: a forked child of a process that holds numba's or
+    Hydra's threads can hang.  ``fn`` must be a module-level function.  Workers report to
+    this process's progress display; ``on_result(k)`` is called here with the number of
+    results so far, as they come (in order).
+    """
+    from hybridnav.progress import attach_worker, worker_sink
+
+    results: list[R] = []
+    if workers <= 1 or len(items) <= 1:
+        for item in items:
+            results.append(fn(item))
+            if on_result is not None:
+                on_result(len(results))
+        return results
+    with ProcessPoolExecutor(
+        min(workers, len(items)),
+        mp_context=get_context("spawn"),
+        initializer=attach_worker,
+        initargs=(worker_sink(),),
+    ) as pool:
+        for result in pool.map(fn, items):
+            results.append(result)
+            if on_result is not None:
+                on_result(len(results))
+    return results
