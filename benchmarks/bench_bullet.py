@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 import parity
 
-from hybridnav.app.build import node
+from hybridnav.app.config import node
 from hybridnav.app.robustness import RobustnessJob, run_one, scenario_configs
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.robot.spec import RobotSpec

@@ -119,19 +119,14 @@ class RecordingBackend:
 
 def compose_config(*overrides: str) -> DictConfig:
     """The ``hnav run`` config composed from the shipped ``conf/`` with ``overrides``."""
-    from hydra import compose, initialize_config_dir
+    from hybridnav.app.config import compose
 
-    from hybridnav.app.overrides import use_plugin_confs
-    from hybridnav.resources import data_dir
-
-    use_plugin_confs()
-    with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
-        return compose("run", overrides=list(overrides))
+    return compose("run", overrides)
 
 
 def sim_backend(preset: str, **params: Any) -> SimBackend:
     """A backend built from ``conf/sim/<preset>.yaml``, with ``params`` overriding its keys."""
-    from hybridnav.app.build import node
+    from hybridnav.app.config import node
     from hybridnav.plugins import sims
 
     backend: SimBackend = sims.create(
@@ -169,8 +164,8 @@ def recorded_run(
 
     ``model`` is a trained ``ekm.h5`` (the EKM reacher); None runs the classic reacher.
     """
-    from hybridnav.app.build import build_experiment, seed_generators
-    from hybridnav.app.navigation import check_reacher_model
+    from hybridnav.app.build import build_experiment, check_reacher_model
+    from hybridnav.app.config import seed_generators
     from hybridnav.runtime.scheduler import Runtime
 
     reacher = [f"model={Path(model).resolve()}"] if model is not None else ["reacher=classic"]

@@ -1,20 +1,13 @@
-# Shared defaults for every verb. Each slot below is a folder of conf/: a slot's file holds
-# `name:` (the plugin) and then exactly that plugin's constructor parameters.
+# What every Hydra verb shares: where results go, how sweeps launch, the world. Each slot a
+# verb composes is a folder of conf/: a slot's file holds `name:` (the plugin) and then
+# exactly that plugin's parameters.
 defaults:
-  - sim: kinematic
-  - robot: khepera
-  - runtime: paper
-  - planner: cells
-  - reacher: classic
-  - avoider: braitenberg
-  - fusion: weighted
   - _self_
   # -m sweeps run their jobs in parallel processes (hydra.launcher.n_jobs at once; default -1:
   # one per core); hydra/launcher=basic runs them one by one, submitit_slurm on a Slurm cluster
   - override hydra/launcher: joblib
 
 world: three_rooms        # a name from worlds/ (see `hnav worlds list`) or a path to a world file
-seed: 0
 task_name: ???
 
 paths:

@@ -1,6 +1,8 @@
 # hnav plan: the planner's checkpoints from the world's start to its goal, printed (and drawn).
 defaults:
   - base
+  - robot: khepera          # the planners grow the solids by its radius
+  - planner: cells
   - _self_
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none

@@ -110,7 +110,8 @@ def replay(
     """Draw a run like the paper's Figs. 7-9 (PNG and PDF), and optionally animate it."""
     with user_errors():
         from hybridnav.io.trajectory import read_trajectory
-        from hybridnav.plots.navigation import animate_run, save_run_figure
+        from hybridnav.plots.animation import animate_run
+        from hybridnav.plots.run import save_run_figure
 
         record = read_trajectory(trajectory)
         target = out or trajectory.parent
@@ -175,15 +176,13 @@ def reproduce(ctx: typer.Context) -> None:
 
     started = time.perf_counter()
     with user_errors():
-        from hydra import compose, initialize_config_dir
-
+        from hybridnav.app.config import compose
         from hybridnav.app.overrides import check_overrides
         from hybridnav.app.reproduce import reproduce as reproduce_paper
 
         args = list(ctx.args)
-        check_overrides("reproduce", args)
-        with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
-            cfg = compose("reproduce", overrides=args)
+        check_overrides("reproduce", args)  # a typo is one line, whichever Hydra error it is
+        cfg = compose("reproduce", args)
         written = reproduce_paper(cfg, started)
     report = next(p for p in written if p.name == "REPORT.md")
     typer.echo(f"wrote {len(written)} files into {report.parent}; the report: {report}")
@@ -254,7 +253,7 @@ def report(
 def _forward(verb: str, args: list[str]) -> None:
     import hydra
 
-    from hybridnav.app import navigation as tasks
+    from hybridnav.app import jobs
     from hybridnav.app.overrides import check_overrides, use_plugin_confs
 
     use_plugin_confs()  # the hybridnav.conf entry points' conf/ folders join the search path
@@ -267,7 +266,7 @@ def _forward(verb: str, args: list[str]) -> None:
     saved, sys.argv = sys.argv, [f"hnav {verb}", *args]  # hydra reads sys.argv (hydra#1964)
     try:
         with supervise():  # a sweep: progress, every job's failure, one summary, exit 2 or 1
-            main(tasks.JOBS[verb])()
+            main(jobs.JOBS[verb])()
     finally:
         sys.argv = saved
 
@@ -313,31 +312,11 @@ def worlds_show(
 ) -> None:
     """Draw a world to scale."""
     with user_errors():
+        from hybridnav.plots.world import save_world_figure
         from hybridnav.world.files import load_world, resolve_world
 
-        world = load_world(resolve_world(file))
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        from hybridnav.plots.world import draw_world
-
-        width = world.bounds.x_max_m - world.bounds.x_min_m
-        height = world.bounds.y_max_m - world.bounds.y_min_m
-        scale = 8.0 / max(width, height)
-        fig, ax = plt.subplots(figsize=(max(width * scale, 3.0), max(height * scale, 2.5) + 0.6))
-        draw_world(ax, world)
-        ax.set_title(world.name)
-        fig.tight_layout()
-        try:
-            out.parent.mkdir(parents=True, exist_ok=True)
-            fig.savefig(out, dpi=150)
-        except (OSError, ValueError) as err:
-            raise HybridNavError(f"{out}: cannot write the image ({err})") from err
-        finally:
-            plt.close(fig)
-    typer.echo(f"wrote {out}")
+        written = save_world_figure(load_world(resolve_world(file)), out)
+    typer.echo(f"wrote {written}")
 
 
 def main() -> None:

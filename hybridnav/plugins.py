@@ -1,13 +1,17 @@
 """Plugin registries: built-ins register by decorator, third parties through entry points.
 
-A config selects a plugin by ``name``; every other key of that config node is a keyword
-parameter of the plugin's constructor.  Nothing here ever imports an arbitrary callable named
-in a config: a name is looked up among registered plugins and the entry points of the slot's
-group, and only the selected entry point is loaded.
+A config selects a plugin by ``name``; every other key of that config node is one of the
+plugin's parameters (:func:`plugin_parameters`): a keyword parameter of its constructor, or a
+field of the settings dataclass a plugin names as ``settings_type`` (the constructor then
+takes that dataclass as ``settings``, so each default is written once, in the dataclass).
+Nothing here ever imports an arbitrary callable named in a config: a name is looked up among
+registered plugins and the entry points of the slot's group, and only the selected entry
+point is loaded.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import importlib.util
 import inspect
@@ -96,20 +100,38 @@ class Registry:
                     f"{where}.{key}: not a parameter of {self.slot} '{name}'"
                     f"{closest(key, accepted)}; accepted: {', '.join(accepted) or 'none'}"
                 )
+        settings_type = getattr(factory, "settings_type", None)
         try:
+            if settings_type is not None:
+                own = {f.name for f in dataclasses.fields(settings_type)}
+                settings = settings_type(**{k: params.pop(k) for k in list(params) if k in own})
+                return factory(settings=settings, **params)
             return factory(**params)
         except (TypeError, ValueError) as err:
             raise HybridNavError(f"{where}: {err}") from err
 
 
+def plugin_parameters(factory: Callable[..., Any]) -> dict[str, Any]:
+    """A plugin's config keys besides ``name``, each with its default (``inspect.Parameter.empty``
+    where it has none): the constructor's keyword parameters, with ``settings`` replaced by the
+    fields of the plugin's ``settings_type`` dataclass when it names one."""
+    found: dict[str, Any] = {}
+    settings_type = getattr(factory, "settings_type", None)
+    for p in inspect.signature(factory).parameters.values():
+        if p.kind not in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) or p.name == "self":
+            continue
+        if p.name == "settings" and settings_type is not None:
+            for f in dataclasses.fields(settings_type):
+                if f.init:
+                    found[f.name] = f.default if f.default is not dataclasses.MISSING else p.empty
+            continue
+        found[p.name] = p.default
+    return found
+
+
 def constructor_parameters(factory: Callable[..., Any]) -> list[str]:
-    """Keyword parameters a plugin's constructor accepts (its YAML keys besides ``name``)."""
-    signature = inspect.signature(factory)
-    return [
-        p.name
-        for p in signature.parameters.values()
-        if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and p.name != "self"
-    ]
+    """The keys a plugin's config takes besides ``name`` (see :func:`plugin_parameters`)."""
+    return list(plugin_parameters(factory))
 
 
 sims = Registry("sim", "hybridnav.sims", ("hybridnav.sim.kinematic", "hybridnav.sim.bullet"))

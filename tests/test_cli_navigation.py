@@ -81,7 +81,7 @@ def test_scenario_with_the_ekm_but_no_model_is_one_line_exit_2(tmp_path: Path) -
     assert result.returncode == 2
     assert result.stderr.strip().splitlines() == [
         "hnav: error: model: reacher=ekm needs a trained map: pass model=PATH (an ekm.h5 from "
-        "hnav train), or run with reacher=classic"
+        "hnav train, or a kept model's name), or run with reacher=classic"
     ]
 
 

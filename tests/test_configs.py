@@ -7,13 +7,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from hybridnav.app.build import (
-    build_experiment,
-    build_robot,
-    build_settings,
-    build_slot,
-    node,
-)
+from hybridnav.app.build import build_experiment, build_robot, build_settings, build_slot
+from hybridnav.app.config import node
 from hybridnav.errors import HybridNavError
 from hybridnav.plugins import SLOTS, Registry, constructor_parameters
 from hybridnav.protocols import Fusion, ObstacleAvoider, Planner, SimBackend, TargetReacher
@@ -134,3 +129,78 @@ def test_third_party_plugins_load_by_name_only_when_selected(monkeypatch) -> Non
     assert planner.spacing_m == 0.2
     assert selected.loaded
     assert not other.loaded
+
+
+# -- each default in one place -----------------------------------------------------------------
+
+
+def _plain(value: object) -> object:
+    """Lists and tuples alike, so YAML sequences compare with dataclass tuples."""
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _defaults(slot: str, name: str) -> dict[str, object]:
+    """The source of an option's defaults: its plugin's parameters, or the settings dataclass."""
+    from dataclasses import MISSING, fields
+
+    from hybridnav.plugins import plugin_parameters
+    from hybridnav.robot.spec import RobotSpec
+    from hybridnav.runtime.rules import RuntimeSettings
+    from hybridnav.trials.protocol import ProtocolSettings
+
+    plain = {"robot": RobotSpec, "runtime": RuntimeSettings, "protocol": ProtocolSettings}
+    if slot in plain:
+        return {
+            f.name: f.default for f in fields(plain[slot]) if f.init and f.default is not MISSING
+        }
+    return plugin_parameters(SLOTS[slot].factory(name))
+
+
+DEFAULTED = [
+    (slot, p.stem)
+    for slot in (*SLOTS, "robot", "runtime", "protocol")
+    for p in sorted((CONF / slot).glob("*.yaml"))
+]
+
+
+@pytest.mark.parametrize(("slot", "option"), DEFAULTED, ids=[f"{s}={o}" for s, o in DEFAULTED])
+def test_an_option_restates_only_its_source_defaults_and_a_preset_only_what_differs(
+    compose_cfg, slot: str, option: str
+) -> None:
+    """A base option's every value is its source's default (the dataclass or the plugin's
+    signature: the one place it is written); a preset (an option with a defaults list) states
+    only the keys it changes."""
+    data = yaml.safe_load((CONF / slot / f"{option}.yaml").read_text())
+    verb = "train" if slot == "protocol" else "run"
+    composed = node(compose_cfg(verb, f"{slot}={option}"), slot)
+    if "defaults" in data:
+        (parent,) = [d for d in data["defaults"] if d != "_self_"]
+        base = node(compose_cfg(verb, f"{slot}={parent}"), slot)
+        for key in set(data) - {"defaults", "name"}:
+            assert _plain(composed[key]) != _plain(base[key]), f"{slot}/{option}.yaml: {key}"
+        return
+    defaults = _defaults(slot, str(composed.get("name", "")))
+    for key, value in composed.items():
+        if key == "name":
+            continue
+        assert key in defaults, f"{slot}/{option}.yaml: {key} has no default in its source"
+        assert _plain(value) == _plain(defaults[key]), f"{slot}/{option}.yaml: {key}"
+
+
+def test_the_trials_periods_are_the_runtimes_defaults(compose_cfg) -> None:
+    from dataclasses import fields
+
+    from hybridnav.runtime.rules import RuntimeSettings
+
+    periods = node(compose_cfg("train"), "runtime")
+    defaults = {f.name: f.default for f in fields(RuntimeSettings)}
+    assert periods == {k: defaults[k] for k in ("reach_period_ms", "avoid_period_ms")}
+
+
+@pytest.mark.parametrize("path", sorted((CONF / "experiment").glob("*.yaml")), ids=lambda p: p.stem)
+def test_a_scenario_states_only_its_world_and_reacher(path: Path) -> None:
+    data = yaml.safe_load(path.read_text())
+    assert set(data) == {"defaults", "world"}
+    assert data["defaults"] == [{"override /reacher": "ekm"}]

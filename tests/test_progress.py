@@ -8,7 +8,7 @@ import time
 import pytest
 
 from hybridnav import progress
-from hybridnav.trials.protocol import parallel_map
+from hybridnav.workers import parallel_map
 
 
 def test_off_a_terminal_only_the_lines_print(capsys: pytest.CaptureFixture[str]) -> None:

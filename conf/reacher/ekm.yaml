@@ -1,9 +1,9 @@
-# The Extended Kohonen Map target reacher (hybridnav.control.ekm.EKMReacher, §2.2-2.3).
+# The Extended Kohonen Map target reacher (hybridnav.control.ekm.EKMReacher, §2.2-2.3): every
+# field of hybridnav.control.ekm.EkmSettings, at its default (a test holds them equal).
 # Each departure from the paper is a named option; the paper's own setting is in the comment.
+# A trained map comes from model= (hnav run) and runs with its own settings.
 name: ekm
-model: ${oc.select:model,null}      # an ekm.h5 to run (its settings then apply); the top-level model=PATH
-trial: null                         # which trial of the file; null: the lowest final E
-init_seed: 0                        # seeds an untrained map's random initial outputs
+init_seed: 0                        # seeds an untrained map's random initial outputs (runtime.learn)
 mapping: indirect                   # indirect (M_i, Eq. 5) | direct (c_i, the baseline)
 rows: 15                            # lattice 15 x 15 (§3.1)
 cols: 15

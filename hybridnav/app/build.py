@@ -1,7 +1,8 @@
 """From a composed config to objects, through the plugin registries (no ``_target_``).
 
-Only this module and :mod:`hybridnav.app.navigation` see a ``DictConfig``; everything they
-build works without Hydra.
+A trained model is loaded here, at the application's edge, and nowhere deeper: a model
+reference (a path, a run folder or a kept model's name) is resolved by :func:`model_path`, and
+the reacher that runs it is built by :func:`build_reacher`.
 """
 
 from __future__ import annotations
@@ -10,12 +11,13 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
+from hybridnav.app.config import models_dir, node
 from hybridnav.errors import HybridNavError, reject_unknown_keys
+from hybridnav.io.ekm_file import ModelFile, read_model
 from hybridnav.io.models import resolve_model
-from hybridnav.plugins import SLOTS
+from hybridnav.plugins import SLOTS, reachers
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.runtime.rules import RuntimeSettings
 from hybridnav.runtime.scheduler import Runtime
@@ -23,34 +25,47 @@ from hybridnav.world.files import load_world, resolve_world
 from hybridnav.world.model import World
 
 
-def node(cfg: DictConfig, key: str) -> dict[str, Any]:
-    """The config node at ``key`` as a plain, resolved dict (one-line error if missing)."""
-    if key not in cfg or cfg[key] is None:
-        raise HybridNavError(f"config: {key} is missing")
-    try:
-        value = OmegaConf.to_container(cfg[key], resolve=True)
-    except Exception as err:  # omegaconf raises several unrelated types for bad interpolations
-        raise HybridNavError(f"config: {key}: {err}") from err
-    if not isinstance(value, dict):
-        raise HybridNavError(f"config: {key} must be a mapping, got {value!r}")
-    return {str(k): v for k, v in value.items()}
+def model_path(cfg: DictConfig, key: str = "model") -> Path:
+    """The ``ekm.h5`` that ``cfg[key]`` names: a path, a run folder, or a kept model's name."""
+    return resolve_model(cfg[key], models_dir(cfg), key)
+
+
+def model_file(cfg: DictConfig, key: str = "model") -> ModelFile:
+    """The model file ``cfg[key]`` names, read and checked."""
+    return read_model(model_path(cfg, key))
 
 
 def build_slot(cfg: DictConfig, slot: str) -> Any:
-    """Build the plugin chosen for ``slot`` (``sim``, ``planner``, ``reacher``, ...).
+    """Build the plugin chosen for ``slot`` (``sim``, ``planner``, ``avoider``, ...)."""
+    return SLOTS[slot].create(node(cfg, slot), where=slot)
 
-    A reacher's ``model`` may be a path or the name of a kept model (``hnav train name=``).
+
+def build_reacher(cfg: DictConfig) -> Any:
+    """The target reacher: the trained map ``model=`` names, else the ``reacher`` plugin.
+
+    A model runs with its own settings, through the reacher plugin's ``from_model``; a reacher
+    that takes no trained map refuses one.
     """
-    params = node(cfg, slot)
-    if slot == "reacher" and params.get("model"):
-        params["model"] = str(resolve_model(params["model"], models_dir(cfg)))
-    return SLOTS[slot].create(params, where=slot)
+    params = node(cfg, "reacher")
+    if not cfg.get("model"):
+        return reachers.create(params, where="reacher")
+    factory = reachers.factory(str(params.get("name")))
+    if not hasattr(factory, "from_model"):
+        raise HybridNavError(
+            f"model: reacher={params.get('name')} runs no trained map; choose reacher=ekm "
+            "to run it, or leave model= out"
+        )
+    return factory.from_model(model_file(cfg).trial_model(cfg.get("model_trial")))
 
 
-def models_dir(cfg: DictConfig) -> Path:
-    """Where named models are kept (``paths.models_dir``; ``models`` if unset)."""
-    value = OmegaConf.select(cfg, "paths.models_dir", default=None)
-    return Path(str(value or "models"))
+def check_reacher_model(cfg: DictConfig) -> None:
+    """A navigation run with the EKM needs a trained map, unless it is learning online."""
+    reacher = cfg.get("reacher") or {}
+    if reacher.get("name") == "ekm" and not cfg.get("model") and not cfg.runtime.get("learn"):
+        raise HybridNavError(
+            "model: reacher=ekm needs a trained map: pass model=PATH (an ekm.h5 from "
+            "hnav train, or a kept model's name), or run with reacher=classic"
+        )
 
 
 def build_robot(cfg: DictConfig) -> RobotSpec:
@@ -59,7 +74,7 @@ def build_robot(cfg: DictConfig) -> RobotSpec:
 
 
 def build_settings(cfg: DictConfig) -> RuntimeSettings:
-    """Module periods and trial rules from ``cfg.runtime``."""
+    """Module periods and the rules of a run from ``cfg.runtime``."""
     params = node(cfg, "runtime")
     reject_unknown_keys(params, [f.name for f in fields(RuntimeSettings)], "runtime")
     return RuntimeSettings(**params)
@@ -68,19 +83,6 @@ def build_settings(cfg: DictConfig) -> RuntimeSettings:
 def build_world(cfg: DictConfig) -> World:
     """The world named (or pointed to) by ``cfg.world``."""
     return load_world(resolve_world(str(cfg.world)))
-
-
-def check_seed(seed: object) -> int:
-    """The config's seed, which must be a non-negative integer."""
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise HybridNavError(f"seed: must be a non-negative integer, got {seed!r}")
-    return seed
-
-
-def seed_generators(seed: int, n: int) -> list[np.random.Generator]:
-    """``n`` independent generators from one seed: the only place a seed becomes randomness."""
-    check_seed(seed)
-    return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -96,13 +98,14 @@ def build_experiment(cfg: DictConfig) -> Experiment:
     """World, robot and a runtime wired from every slot of ``cfg``."""
     world = build_world(cfg)
     robot = build_robot(cfg)
+    reacher = build_reacher(cfg)
     sim = build_slot(cfg, "sim")
     settings = build_settings(cfg)
     settings.check(sim.substep_ms, world)
     runtime = Runtime(
         sim=sim,
         planner=build_slot(cfg, "planner"),
-        reacher=build_slot(cfg, "reacher"),
+        reacher=reacher,
         avoider=build_slot(cfg, "avoider"),
         fusion=build_slot(cfg, "fusion"),
         robot=robot,

@@ -93,7 +93,8 @@ def epsilon_curves(doc: dict[str, Any]) -> tuple[Any, Any]:
 
 def draw_figures(run_dirs: Sequence[Path], out_dir: Path) -> list[Path]:
     """Draw Figs. 4-6 into ``out_dir`` (PNG and PDF); returns the files written."""
-    from hybridnav.plots.ekm import TrainingCurve, figure_4, figure_5, figure_6, save_figure
+    from hybridnav.plots.ekm import TrainingCurve, figure_4, figure_5, figure_6
+    from hybridnav.plots.style import save_figure
 
     models = find_models(run_dirs)
     written: list[Path] = []

@@ -1,50 +1,23 @@
-"""The tasks behind the Hydra verbs: plain functions from a config to the paths they wrote.
-
-``run(cfg)`` is what tests call with a composed config; ``run_job(cfg)`` is what ``hnav run``
-hands to Hydra: it turns a user error into one line and exit code 2, and prints where the
-outputs went.  Both stay at module level so process-based launchers can pickle them.
-"""
+"""``hnav run`` and ``hnav plan``: a config to the files (or the lines) they give."""
 
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
-from hybridnav.app.build import build_experiment, seed_generators
-from hybridnav.app.sweeps import in_sweep, job_errors
-from hybridnav.errors import EXIT_UNREACHABLE, HybridNavError
-from hybridnav.runtime.rules import UNREACHABLE
+from hybridnav.app.build import build_experiment, check_reacher_model
+from hybridnav.app.config import output_dir, resolved_yaml, seed_generators
+from hybridnav.errors import HybridNavError
 
 if TYPE_CHECKING:
     from hybridnav.runtime.metrics import RunMetrics
     from hybridnav.signals import FloatArray, Pose
     from hybridnav.world.model import World
-
-
-def output_dir(cfg: DictConfig) -> Path:
-    """The run folder (Hydra's, or the one a test or notebook set in ``paths.output_dir``)."""
-    try:
-        out = Path(str(cfg.paths.output_dir))
-    except Exception as err:  # an unresolved ${hydra:...} outside a Hydra run
-        raise HybridNavError("paths.output_dir: set it when running outside hnav") from err
-    out.mkdir(parents=True, exist_ok=True)
-    return out
-
-
-def check_reacher_model(cfg: DictConfig) -> None:
-    """A navigation run with the EKM needs a trained map, unless it is learning online."""
-    reacher = cfg.get("reacher") or {}
-    if reacher.get("name") == "ekm" and not reacher.get("model") and not cfg.runtime.get("learn"):
-        raise HybridNavError(
-            "model: reacher=ekm needs a trained map: pass model=PATH (an ekm.h5 from "
-            "hnav train), or run with reacher=classic"
-        )
 
 
 def run(cfg: DictConfig) -> RunOutput:
@@ -64,7 +37,7 @@ def run(cfg: DictConfig) -> RunOutput:
     (rng,) = seed_generators(cfg.seed, 1)
     out = output_dir(cfg)
     path = out / "trajectory.h5"
-    prov = provenance(OmegaConf.to_yaml(cfg, resolve=True), int(cfg.seed))
+    prov = provenance(resolved_yaml(cfg), int(cfg.seed))
     with atomic_h5(path, SCHEMA, SCHEMA_VERSION, prov) as f:
         recorder = Recorder(exp.robot.n_ir, sink=TrajectoryWriter(f, exp.robot.n_ir))
         try:
@@ -117,23 +90,6 @@ class RunOutput:
     outcome: str
 
 
-def run_job(cfg: DictConfig) -> None:
-    """``hnav run`` under Hydra: one-line user errors, then print the output paths.
-
-    An unreachable goal exits with code 3 (after writing its files) outside a sweep.
-    """
-    with job_errors(cfg):
-        written = run(cfg)
-    print(f"wrote {written.trajectory}")
-    print(f"wrote {written.metrics}")
-    if written.outcome == UNREACHABLE and not _in_sweep():
-        raise SystemExit(EXIT_UNREACHABLE)
-
-
-def _in_sweep() -> bool:
-    return in_sweep()
-
-
 def plan(cfg: DictConfig) -> PlanOutput:
     """The checkpoints ``hnav plan`` prints: the planner on the known world, timed."""
     import time
@@ -173,56 +129,3 @@ class PlanOutput:
     def reachable(self) -> bool:
         """An empty plan: the planner found no way to the goal."""
         return len(self.checkpoints_m) > 0
-
-
-def plan_job(cfg: DictConfig) -> None:
-    """``hnav plan`` under Hydra: print the checkpoints, draw them if asked; exit 3 if none."""
-    with job_errors(cfg):
-        out = plan(cfg)
-        name = cfg.planner.name
-        if not out.reachable:
-            print(
-                f"unreachable: planner {name} finds no way from ({out.start.x_m:.3f}, "
-                f"{out.start.y_m:.3f}) to the goal ({out.world.goal_m[0]:.3f}, "
-                f"{out.world.goal_m[1]:.3f}) in {out.world.name}"
-            )
-        else:
-            print(
-                f"{len(out.checkpoints_m)} checkpoint(s) from planner {name} in "
-                f"{out.world.name} (a replan takes {out.elapsed_ms:.2f} ms):"
-            )
-            for i, (x, y) in enumerate(out.checkpoints_m):
-                label = "goal" if i == len(out.checkpoints_m) - 1 else f"{i + 1}"
-                print(f"  {label:>4}: ({x:.3f}, {y:.3f}) m")
-        if cfg.get("draw"):
-            from hybridnav.plots.world import save_plan_figure
-
-            print(f"wrote {save_plan_figure(out.world, out.start, out.checkpoints_m, cfg.draw)}")
-    if not out.reachable:
-        raise SystemExit(EXIT_UNREACHABLE)
-
-
-def train_job(cfg: DictConfig) -> None:
-    """``hnav train`` under Hydra."""
-    from hybridnav.app.training import train
-
-    with job_errors(cfg):
-        path = train(cfg)
-    print(f"wrote {path}")
-
-
-def eval_job(cfg: DictConfig) -> None:
-    """``hnav eval`` under Hydra."""
-    from hybridnav.app.training import evaluate_model
-
-    with job_errors(cfg):
-        path = evaluate_model(cfg)
-    print(f"wrote {path}")
-
-
-JOBS: dict[str, Callable[[DictConfig], None]] = {
-    "plan": plan_job,
-    "run": run_job,
-    "train": train_job,
-    "eval": eval_job,
-}

@@ -11,6 +11,7 @@ It also puts third-party ``conf/`` folders (the ``hybridnav.conf`` entry points,
 from __future__ import annotations
 
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -119,6 +120,50 @@ def _launcher_hint(override: str) -> str:
     return f' (hydra/launcher={value} needs pip install "hybridnav[{extra}]")' if extra else ""
 
 
+GROUPS = ("sim", "robot", "runtime", "planner", "reacher", "avoider", "fusion", "protocol")
+"""The config groups (a folder of conf/ each) verbs compose."""
+VERB_GROUPS = {
+    "run": ("sim", "robot", "runtime", "planner", "reacher", "avoider", "fusion"),
+    "plan": ("robot", "planner"),
+    "train": ("sim", "robot", "runtime", "reacher", "protocol"),
+    "eval": ("sim", "robot", "runtime", "protocol"),
+}
+"""What each Hydra verb composes: the §3.1 protocol has no planner, avoider or fusion (it
+drives c = c_p), and ``hnav eval`` runs the model file's own map."""
+UNUSED: dict[str, dict[str, str]] = {
+    "train": {
+        "reacher.init_seed": "hnav train draws each trial's initial map from seed=",
+        "reacher.name": "the §3.1 protocol trains the ekm reacher (reacher=ekm or ekm_direct)",
+    },
+}
+"""Keys a verb composes but never reads, and why: an override of one is refused."""
+_WITH_MODEL = "a trained map (model=) runs with the settings it was trained with"
+
+
+def refuse_unused(verb: str, args: Sequence[str]) -> None:
+    """Refuse an override the verb would compose and then not use, in one line saying why.
+
+    A config key the verb does not compose at all is Hydra's error (:func:`check_overrides`);
+    these are the ones it composes but ignores: in ``hnav run``, the reacher's settings next
+    to ``model=`` (the model file's own apply); in ``hnav train``, the untrained map's seed.
+    """
+    keys = [a.split("=", 1)[0].lstrip("+~") for a in args if "=" in a and not a.startswith("-")]
+    used = VERB_GROUPS.get(verb)
+    for key in keys:
+        group = key.split(".")[0].split("/")[0]
+        if used is not None and group in GROUPS and group not in used:
+            raise HybridNavError(
+                f"override {key}: hnav {verb} uses no {group} (it composes {', '.join(used)})"
+            )
+        why = UNUSED.get(verb, {}).get(key)
+        if why is not None:
+            raise HybridNavError(f"override {key}: not used by hnav {verb}: {why}")
+    if verb == "run" and "model" in keys:
+        for key in keys:
+            if key.startswith("reacher.") and key != "reacher.name":
+                raise HybridNavError(f"override {key}: not used with model=: {_WITH_MODEL}")
+
+
 def check_overrides(verb: str, args: list[str]) -> None:
     """Compose ``verb``'s config with ``args``; raise HybridNavError on the first bad one."""
     from hydra import compose, initialize_config_dir
@@ -129,6 +174,7 @@ def check_overrides(verb: str, args: list[str]) -> None:
     if probe is None:
         return
     _warn_shadowed(probe)
+    refuse_unused(verb, probe)
     with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
         try:
             compose(verb, overrides=probe)

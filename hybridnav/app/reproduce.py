@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from hybridnav.app.build import check_seed
+from hybridnav.app.config import check_seed
 from hybridnav.errors import HybridNavError, check_number
 from hybridnav.io.files import read_json_object
 from hybridnav.resources import data_dir
@@ -172,14 +172,12 @@ def _check_mapping(cfg: DictConfig, mapping: str, reacher: str) -> None:
 
 def reproduce(cfg: DictConfig, started: float | None = None) -> list[Path]:
     """Run the whole reproduction described by ``cfg``; returns the files written."""
-    from hydra import compose, initialize_config_dir
-
-    from hybridnav.app import navigation as tasks
-    from hybridnav.app import training as ekm_tasks
+    from hybridnav.app import navigation, training
+    from hybridnav.app.config import compose
     from hybridnav.app.figures import draw_figures
     from hybridnav.io.provenance import git_commit, provenance
     from hybridnav.io.trajectory import read_trajectory
-    from hybridnav.plots.navigation import save_run_figure
+    from hybridnav.plots.run import save_run_figure
 
     t_start = time.perf_counter() if started is None else started
     settings = Settings.of(cfg)
@@ -188,30 +186,29 @@ def reproduce(cfg: DictConfig, started: float | None = None) -> list[Path]:
     stage_s: dict[str, float] = {}
     n_stages = 3 + (settings.robustness_seeds > 0)
     train_args, run_args = part_overrides(settings)
-    with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
-        train_cfgs = {m: compose("train", overrides=a) for m, a in train_args.items()}
-        for mapping, train_cfg in train_cfgs.items():
-            _check_mapping(train_cfg, mapping, settings.mappings[mapping])
-        _stage(1, n_stages, "training both mappings with the §3.1 protocol")
-        models: dict[str, Path] = {}
-        for mapping in MAPPINGS:
-            t0 = time.perf_counter()
-            models[mapping] = ekm_tasks.train(train_cfgs[mapping])
-            stage_s[f"train_{mapping}"] = time.perf_counter() - t0
-        _stage(2, n_stages, "driving the scenarios of Figs. 7-9 with the trained indirect map")
+    train_cfgs = {m: compose("train", overrides=a) for m, a in train_args.items()}
+    for mapping, train_cfg in train_cfgs.items():
+        _check_mapping(train_cfg, mapping, settings.mappings[mapping])
+    _stage(1, n_stages, "training both mappings with the §3.1 protocol")
+    models: dict[str, Path] = {}
+    for mapping in MAPPINGS:
         t0 = time.perf_counter()
-        run_outputs = {}
-        for scenario, args in run_args.items():
-            run_cfg = compose(
-                "run",
-                overrides=[
-                    *args,
-                    f"model={models['indirect']}",
-                    f"paths.output_dir={out / 'runs' / scenario}",
-                ],
-            )
-            run_outputs[scenario] = tasks.run(run_cfg)
-        stage_s["scenarios"] = time.perf_counter() - t0
+        models[mapping] = training.train(train_cfgs[mapping])
+        stage_s[f"train_{mapping}"] = time.perf_counter() - t0
+    _stage(2, n_stages, "driving the scenarios of Figs. 7-9 with the trained indirect map")
+    t0 = time.perf_counter()
+    run_outputs = {}
+    for scenario, args in run_args.items():
+        run_cfg = compose(
+            "run",
+            overrides=[
+                *args,
+                f"model={models['indirect']}",
+                f"paths.output_dir={out / 'runs' / scenario}",
+            ],
+        )
+        run_outputs[scenario] = navigation.run(run_cfg)
+    stage_s["scenarios"] = time.perf_counter() - t0
     robustness: list[dict[str, Any]] = []
     if settings.robustness_seeds:
         _stage(3, n_stages, f"each scenario over {settings.robustness_seeds} seeds")

@@ -21,11 +21,12 @@ from typing import Any
 import numpy as np
 from omegaconf import OmegaConf
 
-from hybridnav.app.build import build_experiment, seed_generators
+from hybridnav.app.build import build_experiment
+from hybridnav.app.config import seed_generators
 from hybridnav.errors import HybridNavError, check_number
 from hybridnav.progress import counter, progress_display
 from hybridnav.runtime.metrics import run_metrics
-from hybridnav.trials.protocol import parallel_map
+from hybridnav.workers import parallel_map
 from hybridnav.world.geometry import clearance, solid_geometry
 from hybridnav.world.model import CircularPath, World
 
@@ -284,23 +285,16 @@ def scenario_configs(
     scenarios: Sequence[str], overrides: Sequence[str]
 ) -> dict[str, dict[str, Any]]:
     """Compose ``run`` with each scenario (an ``experiment`` name) and the same overrides."""
-    from hydra import compose, initialize_config_dir
-
-    from hybridnav.app.navigation import check_reacher_model
-    from hybridnav.app.overrides import check_overrides
-    from hybridnav.resources import data_dir
+    from hybridnav.app.build import check_reacher_model
+    from hybridnav.app.config import compose
 
     if not scenarios:
         raise HybridNavError("--scenarios: give at least one experiment name")
     configs = {}
     for name in scenarios:
-        check_overrides("run", [f"experiment={name}", *overrides])
-    with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
-        for name in scenarios:
-            args = [f"experiment={name}", *overrides]
-            composed = compose("run", overrides=[*args, "paths.output_dir=."])
-            check_reacher_model(composed)
-            container = OmegaConf.to_container(composed, resolve=True)
-            assert isinstance(container, dict)
-            configs[name] = {str(k): v for k, v in container.items()}
+        composed = compose("run", [f"experiment={name}", *overrides, "paths.output_dir=."])
+        check_reacher_model(composed)
+        container = OmegaConf.to_container(composed, resolve=True)
+        assert isinstance(container, dict)
+        configs[name] = {str(k): v for k, v in container.items()}
     return configs

@@ -23,13 +23,13 @@ from hybridnav.app.build import (
     build_settings,
     build_slot,
     build_world,
-    check_seed,
-    models_dir,
-    node,
+    model_file,
+    model_path,
 )
+from hybridnav.app.config import check_seed, models_dir, node, output_dir, resolved_yaml
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.errors import HybridNavError
-from hybridnav.io.models import check_name, check_name_free, keep_model, resolve_model
+from hybridnav.io.models import check_name, check_name_free, keep_model
 from hybridnav.progress import progress_display
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.trials.arena import Arena
@@ -42,7 +42,7 @@ from hybridnav.world.model import World
 
 METRICS_SCHEMA = "hybridnav.metrics"
 METRICS_VERSION = 1
-_MODEL_KEYS = ("name", "model", "trial", "init_seed")
+_NOT_SETTINGS = ("name", "init_seed")
 UNTRAINED_WANDER_M = 15.0
 """How far from the origin an untrained map drove in 20,000 steps (13 m, kinematic, 5 trials)."""
 
@@ -59,7 +59,7 @@ def build_ekm_settings(cfg: DictConfig) -> EkmSettings:
         raise HybridNavError(
             f"reacher.name: the §3.1 protocol trains the ekm reacher, got {params.get('name')!r}"
         )
-    return EkmSettings.from_mapping({k: v for k, v in params.items() if k not in _MODEL_KEYS})
+    return EkmSettings.from_mapping({k: v for k, v in params.items() if k not in _NOT_SETTINGS})
 
 
 def _arena_of(cfg: DictConfig, robot: RobotSpec, world: World) -> Arena:
@@ -96,31 +96,28 @@ def build_testbed(cfg: DictConfig) -> Testbed:
 
 def _fingerprint(cfg: DictConfig) -> str:
     """What a checkpoint must match: everything that shapes training, not where it goes."""
-    keep = {k: cfg[k] for k in ("sim", "robot", "runtime", "reacher", "protocol", "world", "seed")}
+    shaping = ("sim", "robot", "runtime", "reacher", "protocol", "world", "seed", "model_trial")
+    keep = {k: cfg[k] for k in shaping}
     text = OmegaConf.to_yaml(
         OmegaConf.create(OmegaConf.to_container(DictConfig(keep), resolve=True))
     )
     text = "\n".join(line for line in text.splitlines() if not line.strip().startswith("workers:"))
     init = cfg.get("init_model")
     if init:
-        digest = hashlib.sha256(resolve_model(init, models_dir(cfg)).read_bytes()).hexdigest()
+        digest = hashlib.sha256(model_path(cfg, "init_model").read_bytes()).hexdigest()
         text += f"\ninit_model sha256 {digest}"
     return hashlib.sha256(text.encode()).hexdigest()
 
 
 def train(cfg: DictConfig) -> Path:
     """The §3.1 training trials (``hnav train``); returns the path of ``ekm.h5``."""
-    from hybridnav.app.navigation import output_dir
-    from hybridnav.io.ekm_file import read_model
-
     seed = check_seed(cfg.seed)
     protocol = build_protocol(cfg)
     testbed = build_testbed(cfg)
     settings = build_ekm_settings(cfg)
     init_model: EkmModel | None = None
     if cfg.get("init_model"):
-        init_path = resolve_model(cfg.init_model, models_dir(cfg), "init_model")
-        init_model = read_model(init_path).trial_model(cfg.reacher.get("trial"))
+        init_model = model_file(cfg, "init_model").trial_model(cfg.get("model_trial"))
         settings = init_model.settings
     name = cfg.get("name")
     if name is not None:
@@ -233,7 +230,7 @@ def _write_training(
 
     models = [o.model for o in outcomes]
     curve = Curve.of(outcomes[0].curve_steps, protocol.epsilons_m, [o.curve for o in outcomes])
-    prov = provenance(OmegaConf.to_yaml(cfg, resolve=True), seed)
+    prov = provenance(resolved_yaml(cfg), seed)
     path = write_model(
         out / "ekm.h5",
         models,
@@ -259,27 +256,23 @@ def _write_training(
 
 def evaluate_model(cfg: DictConfig) -> Path:
     """The §3.1 test of a saved model (``hnav eval``); returns the path of ``metrics.json``."""
-    from hybridnav.app.navigation import output_dir
-    from hybridnav.io.ekm_file import read_model
     from hybridnav.io.provenance import provenance
 
     seed = check_seed(cfg.seed)
     protocol = build_protocol(cfg)
-    model_file = read_model(resolve_model(cfg.model, models_dir(cfg)))
+    models = model_file(cfg)
     print(
-        f"testing {len(model_file.models)} trial(s) of {model_file.path} on "
+        f"testing {len(models.models)} trial(s) of {models.path} on "
         f"{protocol.test_targets} targets each, and the oracles",
         flush=True,
     )
     with progress_display():
-        evaluation = evaluate(model_file.models, build_testbed(cfg), protocol, seed)
-    prov = provenance(OmegaConf.to_yaml(cfg, resolve=True), seed)
+        evaluation = evaluate(models.models, build_testbed(cfg), protocol, seed)
+    prov = provenance(resolved_yaml(cfg), seed)
     path = output_dir(cfg) / "metrics.json"
     sim = str(node(cfg, "sim")["name"])
-    write_metrics(
-        path, evaluation, protocol, model_file.settings, prov, str(model_file.path), {}, sim
-    )
-    print(summary(evaluation, protocol, model_file.settings.mapping, sim))
+    write_metrics(path, evaluation, protocol, models.settings, prov, str(models.path), {}, sim)
+    print(summary(evaluation, protocol, models.settings.mapping, sim))
     return path
 
 

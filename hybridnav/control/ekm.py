@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field, fields, replace
 from types import ModuleType
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
@@ -265,52 +265,21 @@ class EkmModel:
 class EKMReacher:
     """The EKM target reacher; with ``runtime.learn: true`` it self-organises online.
 
+    Its config keys are ``init_seed`` and every field of :class:`EkmSettings` (the registry
+    builds the settings from them: :attr:`settings_type`).  A trained map comes in through
+    :meth:`from_model`, at the application's edge, with the settings it was trained with.
+
     Args:
-        model: an ``ekm.h5`` to run (its path); the file's own settings then apply and
-            the settings below are ignored.  Empty: an untrained map built from them.
-        trial: which of the file's trials to run; null picks the one with the lowest final
-            positioning error in its training curve.
+        settings: the hyperparameters of an untrained map.
         init_seed: seeds the untrained map's random initial outputs.
-        **settings: every field of :class:`EkmSettings`.
     """
 
-    def __init__(
-        self,
-        model: str | None = None,
-        trial: int | None = None,
-        init_seed: int = 0,
-        mapping: Mapping = "indirect",
-        rows: int = 15,
-        cols: int = 15,
-        gamma_alpha: float = 1.0,
-        gamma_d: float = 1000.0,
-        direction_band_rad: float | None = None,
-        fallback: str = "bearing",
-        angle_branch: str = "wrapped",
-        eta_initial: float = 0.5,
-        eta_final: float = 0.02,
-        sigma_initial: float = 3.0,
-        sigma_final: float = 1.0,
-        anneal_steps: int = 80_000,
-        schedule: str = "exponential",
-        matrix_step: str = "normalised",
-        normalise_epsilon: float = 0.001,
-        init_max_distance_m: float = 0.16,
-        init_matrix_scale: float = 0.05,
-        exploration_initial_mps: float = 0.0,
-        exploration_final_mps: float = 0.0,
-        max_wheel_speed_mps: float = 0.16,
-    ) -> None:
-        given = locals()  # the settings arguments, by the names EkmSettings gives them
-        self.explore_rng: np.random.Generator | None = None
-        if model:
-            from hybridnav.io.ekm_file import read_model
+    settings_type: ClassVar[type[EkmSettings]] = EkmSettings
 
-            self.model = read_model(model).trial_model(trial)
-            return
-        settings = EkmSettings(**{f.name: given[f.name] for f in fields(EkmSettings)})
+    def __init__(self, settings: EkmSettings | None = None, init_seed: int = 0) -> None:
         check_number("reacher.init_seed", init_seed, ge=0, integer=True)
-        self.model = EkmModel.initial(settings, np.random.default_rng(init_seed))
+        self.explore_rng: np.random.Generator | None = None
+        self.model = EkmModel.initial(settings or EkmSettings(), np.random.default_rng(init_seed))
 
     @classmethod
     def from_model(

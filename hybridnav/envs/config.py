@@ -6,34 +6,15 @@ simulator, planner, runtime rules and world are the ones a run with the same ove
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from collections.abc import Mapping, Sequence
 from os import PathLike
 from typing import Any
 
 from omegaconf import DictConfig, open_dict
 
 from hybridnav.errors import HybridNavError
-from hybridnav.resources import data_dir
 
 VERB = "run"
-
-
-@contextmanager
-def _own_hydra() -> Iterator[None]:
-    """Compose with our conf/ even inside a Hydra app (or a notebook's ``initialize``).
-
-    Hydra allows one global instance; an RL script that is itself a Hydra app already holds
-    it, so it is set aside while we compose and handed back afterwards.
-    """
-    from hydra.core.global_hydra import GlobalHydra
-
-    outer = GlobalHydra.instance().hydra
-    GlobalHydra.instance().clear()
-    try:
-        yield
-    finally:
-        GlobalHydra.instance().hydra = outer
 
 
 def _sim_overrides(sim: str | Mapping[str, Any] | None) -> tuple[list[str], dict[str, Any]]:
@@ -71,7 +52,7 @@ def compose_run_config(
     Raises:
         HybridNavError: a bad override or argument, naming it.
     """
-    from hydra import compose, initialize_config_dir
+    from hybridnav.app.config import compose
 
     if isinstance(overrides, str) or not all(isinstance(o, str) for o in overrides):
         raise HybridNavError(
@@ -81,16 +62,7 @@ def compose_run_config(
     if world is not None and not isinstance(world, str | PathLike):
         raise HybridNavError(f"world: must be a world name or a path, got {world!r}")
     group, sim_params = _sim_overrides(sim)
-    args = [*overrides, *group]
-    with _own_hydra():
-        try:
-            with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
-                cfg = compose(VERB, overrides=args)
-        except Exception as err:  # Hydra raises many types: hnav's check names the override
-            from hybridnav.app.overrides import check_overrides
-
-            check_overrides(VERB, args)
-            raise HybridNavError(f"overrides: {' '.join(str(err).split())}") from err
+    cfg = compose(VERB, [*overrides, *group])
     # set after composing, not as override strings: a path may hold '=' or spaces, and a value
     # keeps its type; unknown sim keys are then rejected by name when the backend is built
     with open_dict(cfg):

@@ -91,7 +91,7 @@ def hybrid_policy(env: Any, reacher: TargetReacher | None = None) -> HybridPolic
     """
     nav = _navigation_env(env)
     if reacher is None:
-        from hybridnav.app.navigation import check_reacher_model
+        from hybridnav.app.build import check_reacher_model
 
         check_reacher_model(nav.cfg)
         reacher = nav.runtime.reacher
@@ -122,9 +122,12 @@ def ekm_policy(model: str | Path, env: Any, trial: int | None = None) -> HybridP
     Raises:
         HybridNavError: an unreadable model file, naming it.
     """
-    from hybridnav.control.ekm import EKMReacher
-    from hybridnav.io.ekm_file import read_model
-    from hybridnav.io.models import default_models_dir, resolve_model
+    from omegaconf import open_dict
 
-    trained = read_model(resolve_model(model, default_models_dir())).trial_model(trial)
-    return hybrid_policy(env, reacher=EKMReacher.from_model(trained))
+    from hybridnav.app.build import build_reacher
+
+    cfg = _navigation_env(env).cfg.copy()
+    with open_dict(cfg):
+        cfg.reacher.name = "ekm"
+        cfg.model, cfg.model_trial = str(model), trial
+    return hybrid_policy(env, reacher=build_reacher(cfg))

@@ -37,11 +37,16 @@ from hybridnav.io.hdf5 import atomic_h5, open_checked, read_array, read_attr, re
 class TestFigures(Protocol):
     """One test's indices, as the training curve stores them (a ``ReachingMetrics``)."""
 
-    mean_positioning_error_m: float
-    median_positioning_error_m: float
-    capped_fraction: float
-    reach_probability: tuple[float, ...]
-    time_to_target_steps_per_m: tuple[float, ...]
+    @property
+    def mean_positioning_error_m(self) -> float: ...
+    @property
+    def median_positioning_error_m(self) -> float: ...
+    @property
+    def capped_fraction(self) -> float: ...
+    @property
+    def reach_probability(self) -> tuple[float, ...]: ...
+    @property
+    def time_to_target_steps_per_m(self) -> tuple[float, ...]: ...
 
 
 SCHEMA = "hybridnav.ekm"
@@ -110,7 +115,7 @@ class ModelFile:
             or not 0 <= trial < len(self.models)
         ):
             raise HybridNavError(
-                f"reacher.trial: {self.path} has trials 0..{len(self.models) - 1}, got {trial!r}"
+                f"model_trial: {self.path} has trials 0..{len(self.models) - 1}, got {trial!r}"
             )
         return self.models[trial].copy()
 

@@ -4,13 +4,13 @@
 * :func:`figure_5`: (a) the target reaching probability P(ε) and (b) the normalised
   time-to-target T(ε) after training, one line per reacher.
 * :func:`figure_6`: the self-organised EKM weights w_i = (α_i, d_i), one panel per map.
-* :func:`save_figure`: write a figure as PNG and PDF, each file replaced atomically.
 
-The figures are black and grey line art in a Times-like serif (matplotlib's bundled STIX fonts),
-without figure titles: the captions belong to the document.  Each line is the mean over the
-trials and the light grey band around it spans their minimum to maximum.  Nothing here reads a
-file or touches pyplot's global state: every figure is a bare :class:`matplotlib.figure.Figure`,
-which the caller owns (and closes, if it was ever registered with pyplot).
+The figures are black and grey line art in the house style of :mod:`hybridnav.plots.style` (a
+Times-like serif, open axes), without figure titles: the captions belong to the document.  Each
+line is the mean over the trials and the light grey band around it spans their minimum to
+maximum.  Nothing here reads or writes a file or touches pyplot's global state: every figure is
+a bare :class:`matplotlib.figure.Figure`, which the caller owns and saves (with
+:func:`hybridnav.plots.style.save_figure`).
 """
 
 from __future__ import annotations
@@ -19,34 +19,21 @@ import math
 import string
 from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.font_manager import FontProperties
 from matplotlib.ticker import MaxNLocator
 
 from hybridnav.errors import HybridNavError
-from hybridnav.io.files import atomic_output
+from hybridnav.plots.style import TEXT_STYLE, TICK_FONT_SIZE, legend_font, open_axes
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-FONT_FAMILY = ["STIXGeneral", "DejaVu Serif"]
-FONT_SIZE = 9.0
-TICK_FONT_SIZE = 8.0
 SPREAD_COLOR = "0.5"
 SPREAD_ALPHA = 0.18
-PNG_DPI = 200
 D_AXIS_MIN_MAX_M = 0.18  # Fig. 6's d axis reaches at least this far (a Khepera step is 0.16 m)
-
-# keyword arguments for every text artist: a serif face with matching (STIX) mathtext
-_TEXT: dict[str, Any] = {
-    "fontfamily": FONT_FAMILY,
-    "fontsize": FONT_SIZE,
-    "math_fontfamily": "stix",
-}
 
 
 @dataclass(frozen=True, eq=False)
@@ -190,26 +177,12 @@ def _summary(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return mean, lo, hi
 
 
-def _style_axes(ax: Axes) -> None:
-    """Open axes (no top or right spine), outward ticks, serif tick labels."""
-    for side in ("top", "right"):
-        ax.spines[side].set_visible(False)
-    for side in ("left", "bottom"):
-        ax.spines[side].set_linewidth(0.8)
-    ax.tick_params(
-        direction="out",
-        length=3,
-        width=0.8,
-        labelsize=TICK_FONT_SIZE,
-        labelfontfamily=FONT_FAMILY,
-    )
-
-
 def _legend(ax: Axes) -> None:
+    # long handles: the dashed and dotted styles need room to tell apart
     ax.legend(
         loc="best",
         frameon=False,
-        prop=FontProperties(family=FONT_FAMILY, size=TICK_FONT_SIZE),
+        prop=legend_font(),
         handlelength=2.6,
         borderaxespad=0.3,
     )
@@ -289,7 +262,7 @@ def figure_4(curves: Mapping[str, TrainingCurve]) -> Figure:
 
     fig = Figure(figsize=(3.5, 2.6), layout="constrained")
     ax = fig.subplots()
-    _style_axes(ax)
+    open_axes(ax)
     styles = _styles(list(checked))
     for key, (steps, error) in checked.items():
         _mean_line(ax, steps / scale, error * 1000.0, key, styles[key], markers=True)
@@ -305,8 +278,8 @@ def figure_4(curves: Mapping[str, TrainingCurve]) -> Figure:
     x_label = "training steps"
     if power:
         x_label += rf" ($\times 10^{{{power}}}$)"
-    ax.set_xlabel(x_label, **_TEXT)
-    ax.set_ylabel(r"mean positioning error $E$ [mm]", **_TEXT)
+    ax.set_xlabel(x_label, **TEXT_STYLE)
+    ax.set_ylabel(r"mean positioning error $E$ [mm]", **TEXT_STYLE)
     _legend(ax)
     return fig
 
@@ -360,15 +333,15 @@ def figure_5(results: Mapping[str, EpsilonCurves]) -> Figure:
     eps_hi = max(float(eps[-1]) for eps, _, _ in checked.values()) * 1000.0
     eps_label = r"distance to target $\varepsilon$ [mm]"
     for ax in (ax_p, ax_t):
-        _style_axes(ax)
+        open_axes(ax)
         ax.set_xlim(eps_lo, eps_hi)
-        ax.set_xlabel(eps_label, **_TEXT)
+        ax.set_xlabel(eps_label, **TEXT_STYLE)
     ax_p.set_ylim(0.0, 1.05)
-    ax_p.set_ylabel(r"target reaching probability $P(\varepsilon)$", **_TEXT)
-    ax_p.set_title("(a) Target reaching probability", **_TEXT)
+    ax_p.set_ylabel(r"target reaching probability $P(\varepsilon)$", **TEXT_STYLE)
+    ax_p.set_title("(a) Target reaching probability", **TEXT_STYLE)
     ax_t.set_ylim(bottom=0.0)
-    ax_t.set_ylabel(r"time-to-target $T(\varepsilon)$ [steps/m]", **_TEXT)
-    ax_t.set_title("(b) Normalized time-to-target", **_TEXT)
+    ax_t.set_ylabel(r"time-to-target $T(\varepsilon)$ [steps/m]", **TEXT_STYLE)
+    ax_t.set_title("(b) Normalized time-to-target", **TEXT_STYLE)
     _legend(ax_p)
     return fig
 
@@ -420,7 +393,7 @@ def figure_6(maps: Mapping[str, np.ndarray]) -> Figure:
     fig = Figure(figsize=(3.0 * n + 0.4, 2.7), layout="constrained")
     axes = fig.subplots(1, n, sharey=True, squeeze=False)[0]
     for index, (ax, (key, weights)) in enumerate(zip(axes, checked.items(), strict=True)):
-        _style_axes(ax)
+        open_axes(ax)
         ax.scatter(
             weights[:, 0],
             weights[:, 1],
@@ -442,62 +415,13 @@ def figure_6(maps: Mapping[str, np.ndarray]) -> Figure:
             textcoords="offset points",
             ha="right",
             va="bottom",
-            **{**_TEXT, "fontsize": TICK_FONT_SIZE},
+            **{**TEXT_STYLE, "fontsize": TICK_FONT_SIZE},
         )
         ax.set_xlim(alpha_lo, alpha_hi)
         ax.set_xticks(range(-3, 4))
         ax.set_ylim(d_bottom, d_top)
         ax.yaxis.set_major_locator(MaxNLocator(nbins=6, steps=[1, 2, 4, 5, 10]))
-        ax.set_xlabel(r"$\alpha$ [rad]", **_TEXT)
-        ax.set_title(f"({string.ascii_lowercase[index]}) {key}", **_TEXT)
-    axes[0].set_ylabel(r"$d$ [m]", **_TEXT)
+        ax.set_xlabel(r"$\alpha$ [rad]", **TEXT_STYLE)
+        ax.set_title(f"({string.ascii_lowercase[index]}) {key}", **TEXT_STYLE)
+    axes[0].set_ylabel(r"$d$ [m]", **TEXT_STYLE)
     return fig
-
-
-# ---------------------------------------------------------------------------------------------
-# saving
-
-
-def _write_atomically(fig: Figure, path: Path, **savefig_kwargs: Any) -> None:
-    """Render ``fig`` into a temporary file beside ``path``, then rename it over ``path``."""
-    with atomic_output(path, "figure") as tmp, open(tmp, "wb") as handle:
-        fig.savefig(handle, format=path.suffix.lstrip("."), **savefig_kwargs)
-
-
-def save_figure(fig: Figure, out_dir: Path, stem: str) -> list[Path]:
-    """Write ``fig`` to ``out_dir/stem.png`` (at 200 dpi) and ``out_dir/stem.pdf``.
-
-    Each file is written to a temporary file in ``out_dir`` and renamed into place, so a
-    reader never sees half a figure and a failed write leaves no temporary file (a PNG already
-    written stays if the PDF then fails).  Creates ``out_dir``; closes nothing.
-
-    Returns:
-        The paths written, ``[png, pdf]``.
-
-    Raises:
-        HybridNavError: ``stem`` is not a plain file name, or a file cannot be written.
-    """
-    if not stem or Path(stem).name != stem or stem in {".", ".."}:
-        raise HybridNavError(f"save_figure: stem must be a plain file name, got {stem!r}")
-    out_dir = Path(out_dir)
-    png, pdf = out_dir / f"{stem}.png", out_dir / f"{stem}.pdf"
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise HybridNavError(f"{png}: cannot write the figure ({err})") from err
-    _write_atomically(fig, png, dpi=PNG_DPI)
-    _write_atomically(fig, pdf)
-    return [png, pdf]
-
-
-def write_figure(fig: Figure, path: str | Path) -> Path:
-    """Write ``fig`` atomically to ``path``, its format from the suffix (png, pdf, svg)."""
-    path = Path(path)
-    if path.suffix.lower() not in (".png", ".pdf", ".svg"):
-        raise HybridNavError(f"{path}: the image must end in .png, .pdf or .svg")
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise HybridNavError(f"{path}: cannot write the figure ({err})") from err
-    _write_atomically(fig, path, dpi=PNG_DPI)
-    return path

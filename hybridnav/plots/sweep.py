@@ -1,9 +1,10 @@
 """A sweep's metric against one swept parameter: means over seeds with std error bars.
 
-In the style of :mod:`hybridnav.plots.ekm` (black and grey line art, a Times-like serif, open
-axes, no title): one line per combination of the other swept parameters, each point the mean
-over the seeds with a bar of ± one sample standard deviation, and every job's own value as
-a small grey dot behind it.  Works from plain arrays; the caller owns the figure.
+In the house style of :mod:`hybridnav.plots.style`, like the EKM figures (black and grey line
+art, a Times-like serif, open axes, no title): one line per combination of the other swept
+parameters, each point the mean over the seeds with a bar of ± one sample standard deviation,
+and every job's own value as a small grey dot behind it.  Works from plain arrays; the caller
+owns the figure.
 """
 
 from __future__ import annotations
@@ -14,10 +15,9 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.font_manager import FontProperties
 
 from hybridnav.errors import HybridNavError
-from hybridnav.plots.ekm import FONT_FAMILY, FONT_SIZE, TICK_FONT_SIZE, save_figure
+from hybridnav.plots.style import FONT_FAMILY, FONT_SIZE, legend_font, open_axes, save_figure
 
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X")
 _LINESTYLES = ("-", "--", ":", "-.")
@@ -34,14 +34,6 @@ class Series:
     std: np.ndarray  # (K,) float, NaN where fewer than two
     points_x: np.ndarray  # (J,) float
     points_y: np.ndarray  # (J,) float
-
-
-def _style_axes(ax: object) -> None:
-    for side in ("top", "right"):
-        ax.spines[side].set_visible(False)  # type: ignore[attr-defined]
-    ax.tick_params(  # type: ignore[attr-defined]
-        direction="out", length=3, width=0.8, labelsize=TICK_FONT_SIZE, labelfontfamily=FONT_FAMILY
-    )
 
 
 def sweep_figure(
@@ -85,15 +77,13 @@ def sweep_figure(
         xs = np.concatenate([s.x for s in series.values()])
         if xs.size and xs.min() > 0 and xs.max() / xs.min() >= LOG_SPAN:
             ax.set_xscale("log")
-    _style_axes(ax)
+    open_axes(ax)
     if any(series):
-        ax.legend(
-            loc="best", frameon=False, prop=FontProperties(family=FONT_FAMILY, size=TICK_FONT_SIZE)
-        )
+        ax.legend(loc="best", frameon=False, prop=legend_font())
     fig.tight_layout()
     return fig
 
 
 def save_sweep_figure(fig: Figure, out_dir: Path, stem: str) -> list[Path]:
-    """Write ``out_dir/stem.png`` and ``.pdf`` atomically (see :func:`plots.ekm.save_figure`)."""
+    """Write ``out_dir/stem.png`` and ``.pdf`` atomically (see :func:`plots.style.save_figure`)."""
     return save_figure(fig, out_dir, stem)

@@ -1,6 +1,11 @@
 """Draw a world to scale: walls, doorways, obstacles, the start pose, checkpoints and the goal.
 
-Only the CLI and the plotting commands import this module, so matplotlib stays out of a plain
+* :func:`draw_world`, :func:`draw_checkpoints`: onto an axes (the gym renderer's frames too).
+* :func:`save_world_figure`: a world on its own, as ``hnav worlds show`` draws it.
+* :func:`save_plan_figure`: the known world with a plan's checkpoints.
+
+Both figures are written through :func:`hybridnav.plots.style.write_figure`.  Only the CLI, the
+gym renderer and the plotting commands import this module, so matplotlib stays out of a plain
 ``import hybridnav``.
 """
 
@@ -11,11 +16,21 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from matplotlib.figure import Figure
 from matplotlib.patches import Circle, FancyArrowPatch, Polygon, Rectangle
 
+from hybridnav.plots.style import (
+    CLOSED_DOOR_COLOR,
+    PNG_DPI,
+    ROBOT_COLOR,
+    UNKNOWN_EDGE_COLOR,
+    WALL_COLOR,
+    write_figure,
+)
 from hybridnav.world.geometry import polygon_edges
 
 if TYPE_CHECKING:
+    from matplotlib.artist import Artist
     from matplotlib.axes import Axes
 
     from hybridnav.signals import FloatArray, Pose
@@ -23,13 +38,10 @@ if TYPE_CHECKING:
 
 # a Khepera; drawn at true size so the figure shows how tight the doorways are
 ROBOT_RADIUS_M = 0.025
-WALL_COLOR = "0.3"
-CLOSED_DOOR_COLOR = "0.55"
-UNKNOWN_EDGE_COLOR = "tab:red"
-ROBOT_COLOR = "tab:blue"
+WORLD_FIGURE_DPI = 150  # what `hnav worlds show` has always written
 
 
-def _door_line(door: Doorway) -> np.ndarray:
+def door_line(door: Doorway) -> np.ndarray:
     """The doorway's centre line ``(2, 2)``: through its centre, along its longest edge."""
     edges = polygon_edges(door.polygon_m)
     vectors = edges[:, 2:] - edges[:, :2]
@@ -80,6 +92,23 @@ def _draw_moving(ax: Axes, moving: MovingObstacle) -> None:
     )
 
 
+def draw_doorway(ax: Axes, door: Doorway) -> list[Artist]:
+    """A doorway as :func:`draw_world` draws it: a dashed line when open, filled when closed.
+
+    Returns:
+        The artists added.
+    """
+    if door.is_open:
+        line = door_line(door)
+        return list(
+            ax.plot(line[:, 0], line[:, 1], linestyle="--", linewidth=0.8, color=WALL_COLOR)
+        )
+    patch = Polygon(door.polygon_m, closed=True)
+    patch.set(facecolor=CLOSED_DOOR_COLOR, edgecolor=WALL_COLOR, linewidth=0.5)
+    ax.add_patch(patch)
+    return [patch]
+
+
 def draw_world(ax: Axes, world: World, *, show_unknown: bool = True) -> Axes:
     """Draw ``world`` at t = 0 onto ``ax``, to scale, with axis limits at its bounds.
 
@@ -100,13 +129,7 @@ def draw_world(ax: Axes, world: World, *, show_unknown: bool = True) -> Axes:
     for wall in world.walls:
         ax.add_patch(Polygon(wall.polygon_m, closed=True, facecolor=WALL_COLOR, edgecolor="none"))
     for door in world.doorways:
-        if door.is_open:
-            line = _door_line(door)
-            ax.plot(line[:, 0], line[:, 1], linestyle="--", linewidth=0.8, color=WALL_COLOR)
-        else:
-            patch = Polygon(door.polygon_m, closed=True)
-            patch.set(facecolor=CLOSED_DOOR_COLOR, edgecolor=WALL_COLOR, linewidth=0.5)
-            ax.add_patch(patch)
+        draw_doorway(ax, door)
     for obstacle in world.obstacles:
         if obstacle.known or show_unknown:
             shape = _obstacle_patch(obstacle)
@@ -160,27 +183,62 @@ def draw_checkpoints(ax: Axes, start_xy_m: FloatArray, checkpoints_m: FloatArray
         ax.annotate(f"{i + 1}", (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
 
 
+def _world_figure(world: World) -> tuple[Figure, Axes]:
+    """A bare figure whose axes fit ``world`` to scale: 8 in along its longer side, at least
+    3 in x 2.5 in, plus room for the title."""
+    width_m = world.bounds.x_max_m - world.bounds.x_min_m
+    height_m = world.bounds.y_max_m - world.bounds.y_min_m
+    scale_in_per_m = 8.0 / max(width_m, height_m)
+    fig = Figure(
+        figsize=(max(width_m * scale_in_per_m, 3.0), max(height_m * scale_in_per_m, 2.5) + 0.6)
+    )
+    return fig, fig.add_subplot()
+
+
+def save_world_figure(world: World, out: Path) -> Path:
+    """Draw ``world`` to scale, titled with its name, and write it atomically to ``out``.
+
+    Args:
+        world: the world, drawn at t = 0 with every obstacle (known or not).
+        out: the image to write, ending in ``.png``, ``.pdf`` or ``.svg`` (150 dpi).
+
+    Returns:
+        ``out``.
+
+    Raises:
+        HybridNavError: an unsupported suffix, or the file cannot be written (naming it; a
+            file already there is left as it was).
+    """
+    fig, ax = _world_figure(world)
+    draw_world(ax, world)
+    ax.set_title(world.name)
+    fig.tight_layout()
+    return write_figure(fig, out, dpi=WORLD_FIGURE_DPI)
+
+
 def save_plan_figure(
     world: World, start: Pose, checkpoints_m: FloatArray, path: str | Path
 ) -> Path:
-    """Draw the known world with a plan's checkpoints and write it (atomically) to ``path``."""
-    import matplotlib.pyplot as plt
+    """Draw the world with a plan's checkpoints and write it atomically to ``path``.
 
-    from hybridnav.plots.ekm import write_figure
+    Args:
+        world: the world the plan was made in.
+        start: the pose the plan starts from (drawn as the robot).
+        checkpoints_m: the plan ``(K, 2)`` [m], the goal last; empty if the goal is unreachable.
+        path: the image to write, ending in ``.png``, ``.pdf`` or ``.svg`` (200 dpi).
 
-    path = Path(path)
-    width = world.bounds.x_max_m - world.bounds.x_min_m
-    height = world.bounds.y_max_m - world.bounds.y_min_m
-    scale = 8.0 / max(width, height)
-    fig, ax = plt.subplots(figsize=(max(width * scale, 3.0), max(height * scale, 2.5) + 0.6))
-    try:
-        draw_world(ax, replace(world, start=start, checkpoints_m=np.zeros((0, 2))))
-        if len(checkpoints_m):
-            draw_checkpoints(ax, start.xy_m, checkpoints_m)
-            ax.set_title(f"{world.name}: {len(checkpoints_m)} checkpoint(s)")
-        else:
-            ax.set_title(f"{world.name}: goal unreachable")
-        fig.tight_layout()
-        return write_figure(fig, path)
-    finally:
-        plt.close(fig)
+    Returns:
+        ``path``.
+
+    Raises:
+        HybridNavError: an unsupported suffix, or the file cannot be written (naming it).
+    """
+    fig, ax = _world_figure(world)
+    draw_world(ax, replace(world, start=start, checkpoints_m=np.zeros((0, 2))))
+    if len(checkpoints_m):
+        draw_checkpoints(ax, start.xy_m, checkpoints_m)
+        ax.set_title(f"{world.name}: {len(checkpoints_m)} checkpoint(s)")
+    else:
+        ax.set_title(f"{world.name}: goal unreachable")
+    fig.tight_layout()
+    return write_figure(fig, path, dpi=PNG_DPI)

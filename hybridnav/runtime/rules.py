@@ -63,7 +63,7 @@ class RuntimeSettings:
     stop_speed_mps: float = 0.001
     learn: bool = False
     checkpoint_step_cap: int = 0
-    no_progress_ms: int = 0
+    no_progress_ms: int = 15360
     progress_m: float = 0.01
     stop_on_contact: bool = False
 

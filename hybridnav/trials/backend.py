@@ -85,6 +85,7 @@ def training_runtime(
             checkpoint_tolerance_m=protocol.train_tolerance_m,
             goal_tolerance_m=protocol.train_tolerance_m,
             checkpoint_step_cap=protocol.train_step_cap,
+            no_progress_ms=0,  # the targets are the plan: never ask for another
             learn=True,
         ),
     )
@@ -228,7 +229,7 @@ class BackendEngine:
             self._sim = _ContactWatch(t.backend())
             runtime = training_runtime(
                 self.model,
-                self._sim,  # type: ignore[arg-type]
+                self._sim,
                 t.robot,
                 self.protocol,
                 self.streams,

@@ -31,18 +31,27 @@ FinalTests = tuple[TargetOutcomes, TargetOutcomes, TargetOutcomes]
 
 
 class Engine(Protocol):
-    """One trial's map, trained and tested somewhere.
+    """One trial's map, trained and tested somewhere."""
 
-    Attributes:
-        model: the map, trained in place.
-        steps_done: training steps so far.
-        curve_steps, curve: the test metrics so far and the steps they ran at.
-    """
+    @property
+    def model(self) -> EkmModel:
+        """The map, trained in place."""
+        ...
 
-    model: EkmModel
-    steps_done: int
-    curve_steps: list[int]
-    curve: list[ReachingMetrics]
+    @property
+    def steps_done(self) -> int:
+        """Training steps so far."""
+        ...
+
+    @property
+    def curve_steps(self) -> list[int]:
+        """The steps the tests so far ran at."""
+        ...
+
+    @property
+    def curve(self) -> list[ReachingMetrics]:
+        """The tests so far."""
+        ...
 
     def train_until(self, step: int, on_steps: Callable[[int], None] | None = None) -> list[str]:
         """Train up to ``step`` steps in all; warnings about the stretch, as lines.
@@ -70,15 +79,17 @@ class Checkpointing(Protocol):
 
 
 class Testbed(Protocol):
-    """Where trials run: makes each trial's engine (picklable: it travels to workers).
+    """Where trials run: makes each trial's engine (picklable: it travels to workers)."""
 
-    Attributes:
-        label: how progress lines name it (``""`` for the default, ``" on pybullet"``).
-        sim: the backend tests run on, as result files name it.
-    """
+    @property
+    def label(self) -> str:
+        """How progress lines name it (``""`` for the default, ``" on pybullet"``)."""
+        ...
 
-    label: str
-    sim: str
+    @property
+    def sim(self) -> str:
+        """The backend tests run on, as result files name it."""
+        ...
 
     def engine(self, model: EkmModel, protocol: ProtocolSettings, streams: TrialStreams) -> Engine:
         """An engine that trains ``model`` in place, its robot at the origin at step 0."""

@@ -141,8 +141,8 @@ class TrialStreams:
     @classmethod
     def of(cls, seed: int, trial: int) -> TrialStreams:
         """Trial ``trial``'s streams under ``seed``."""
-        children = np.random.SeedSequence([seed, trial]).spawn(5)
-        return cls(*children, trial=trial)
+        init, targets, run, test, explore = np.random.SeedSequence([seed, trial]).spawn(5)
+        return cls(init, targets, run, test, explore, trial)
 
     def generator(self, name: str) -> np.random.Generator:
         """A new generator on stream ``name``, the same every time.

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import yaml
 
-from hybridnav.app.build import build_world, seed_generators
+from hybridnav.app.build import build_world
+from hybridnav.app.config import seed_generators
 from hybridnav.app.navigation import run
 from hybridnav.errors import HybridNavError
 from hybridnav.io.trajectory import read_trajectory

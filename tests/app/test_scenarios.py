@@ -31,7 +31,7 @@ def crossing_y(pose: np.ndarray, x_wall: float) -> float:
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
 def test_every_scenario_builds_with_the_paper_architecture(compose_cfg, scenario: str) -> None:
-    cfg = compose_cfg("run", f"experiment={scenario}", "model=unused.h5", "reacher=classic")
+    cfg = compose_cfg("run", f"experiment={scenario}", "reacher=classic")
     assert cfg.planner.name == "cells"
     assert cfg.avoider.name == "braitenberg"
     assert cfg.fusion.beta == 0.7

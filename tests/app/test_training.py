@@ -241,13 +241,13 @@ def test_init_model_continues_from_the_saved_map(runs, tmp_path: Path) -> None:
 def test_init_model_trial_picks_the_trial(runs, tmp_path: Path) -> None:
     run = runs("indirect")
     start = read_model(run / "ekm.h5")
-    one = _train(tmp_path / "one", f"init_model={run / 'ekm.h5'}", "reacher.trial=1")
+    one = _train(tmp_path / "one", f"init_model={run / 'ekm.h5'}", "model_trial=1")
     assert one.curve is not None
     # the test at step 0 is the start map's final test (same test targets and noise)
     assert start.curve is not None
     assert one.curve.mean_positioning_error_m[1, 0] == start.curve.mean_positioning_error_m[1, -1]
-    with pytest.raises(HybridNavError, match=r"reacher\.trial"):
-        _train(tmp_path / "bad", f"init_model={run / 'ekm.h5'}", "reacher.trial=7")
+    with pytest.raises(HybridNavError, match=r"model_trial"):
+        _train(tmp_path / "bad", f"init_model={run / 'ekm.h5'}", "model_trial=7")
 
 
 def _kill_after(cfg: Any, out: Path, step: int) -> None:

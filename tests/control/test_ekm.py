@@ -1,17 +1,21 @@
-"""The ekm reacher plugin."""
+"""The ekm reacher plugin: its settings are EkmSettings, defaults and all."""
 
 from __future__ import annotations
 
+from dataclasses import fields
 
-def test_ekm_reacher_takes_every_setting_with_its_default() -> None:
-    """The plugin's keyword list mirrors EkmSettings: same names, same defaults."""
-    import inspect
-    from dataclasses import fields
+from hybridnav.control.ekm import EKMReacher, EkmSettings
+from hybridnav.plugins import plugin_parameters, reachers
 
-    from hybridnav.control.ekm import EKMReacher, EkmSettings
 
-    signature = inspect.signature(EKMReacher.__init__).parameters
-    for f in fields(EkmSettings):
-        assert signature[f.name].default == f.default, f.name
-    reacher = EKMReacher(gamma_d=321.0, mapping="direct")
+def test_the_plugins_parameters_are_the_settings_fields_with_their_defaults() -> None:
+    params = plugin_parameters(EKMReacher)
+    assert params.pop("init_seed") == 0
+    assert params == {f.name: f.default for f in fields(EkmSettings)}
+
+
+def test_the_registry_builds_the_settings_from_the_config_keys() -> None:
+    reacher = reachers.create({"name": "ekm", "gamma_d": 321.0, "mapping": "direct"})
+    assert isinstance(reacher, EKMReacher)
     assert reacher.model.settings == EkmSettings(gamma_d=321.0, mapping="direct")
+    assert reacher.model.updates == 0

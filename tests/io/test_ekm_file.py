@@ -125,9 +125,9 @@ def test_trial_model_none_picks_the_lowest_final_error(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("trial", [5, 3, -1])
-def test_trial_model_out_of_range_names_reacher_trial(tmp_path: Path, trial: int) -> None:
+def test_trial_model_out_of_range_names_model_trial(tmp_path: Path, trial: int) -> None:
     read = read_model(_write(tmp_path / "ekm.h5"))
-    with pytest.raises(HybridNavError, match=r"reacher\.trial") as err:
+    with pytest.raises(HybridNavError, match=r"model_trial") as err:
         read.trial_model(trial)
     assert str(tmp_path / "ekm.h5") in str(err.value)
 
@@ -276,20 +276,6 @@ def test_bad_model_file_is_one_line_naming_file_and_problem(
     assert str(path) in text
     assert message in text
     assert "\n" not in text
-
-
-def test_bad_file_in_reacher_plugin_is_a_user_error(tmp_path: Path) -> None:
-    from hybridnav.control.ekm import EKMReacher
-
-    path = tmp_path / "ekm.h5"
-    path.write_text("not a model\n")
-    with pytest.raises(HybridNavError, match=r"ekm\.h5"):
-        EKMReacher(model=str(path))
-    good = _write(tmp_path / "good.h5")
-    reacher = EKMReacher(model=str(good), trial=2)
-    np.testing.assert_array_equal(
-        reacher.model.control_matrices, read_model(good).models[2].control_matrices
-    )
 
 
 # -- atomic writes ----------------------------------------------------------------------------

@@ -1,11 +1,8 @@
-"""Figs. 4-6 from synthetic arrays: the artists, the labels and units, and atomic saving."""
+"""Figs. 4-6 from synthetic arrays: the artists, the labels and units (saving: test_style.py)."""
 
 from __future__ import annotations
 
 import math
-import os
-import struct
-from pathlib import Path
 from typing import Any
 
 import matplotlib
@@ -25,11 +22,9 @@ from hybridnav.plots.ekm import (
     figure_4,
     figure_5,
     figure_6,
-    save_figure,
 )
 
 R, T, K, N = 3, 11, 20, 225
-PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 def _training_curve(rng: np.random.Generator, final_m: float) -> TrainingCurve:
@@ -307,83 +302,3 @@ def test_bad_input_names_the_key(build: Any, message: str) -> None:
     with pytest.raises(HybridNavError) as info:
         build()
     assert message in str(info.value)
-
-
-# ------------------------------------------------------------------------------- saving
-
-
-def _png_size(path: Path) -> tuple[int, int]:
-    data = path.read_bytes()
-    assert data[:8] == PNG_MAGIC
-    width, height = struct.unpack(">II", data[16:24])
-    return width, height
-
-
-def _small_figure() -> Figure:
-    return figure_4({"direct": TrainingCurve(np.arange(3), np.array([[0.03, 0.02, 0.01]]))})
-
-
-def test_save_figure_writes_png_and_pdf(tmp_path: Path) -> None:
-    fig = _small_figure()
-    out_dir = tmp_path / "a" / "b"  # created
-    paths = save_figure(fig, out_dir, "figure_4")
-    png, pdf = out_dir / "figure_4.png", out_dir / "figure_4.pdf"
-    assert paths == [png, pdf]
-    width, height = _png_size(png)
-    fig_width, fig_height = fig.get_size_inches()
-    assert (width, height) == (round(fig_width * 200), round(fig_height * 200))
-    assert pdf.read_bytes()[:5] == b"%PDF-"
-    assert pdf.stat().st_size > 1000
-    assert sorted(os.listdir(out_dir)) == ["figure_4.pdf", "figure_4.png"]  # no temp files
-    mask = os.umask(0o022)
-    os.umask(mask)
-    assert png.stat().st_mode & 0o777 == 0o666 & ~mask  # not mkstemp's 0600
-
-
-def test_save_figure_replaces_existing_files(tmp_path: Path) -> None:
-    (tmp_path / "fig.png").write_bytes(b"old")
-    (tmp_path / "fig.pdf").write_bytes(b"old")
-    save_figure(_small_figure(), tmp_path, "fig")
-    assert (tmp_path / "fig.png").read_bytes()[:8] == PNG_MAGIC
-    assert (tmp_path / "fig.pdf").read_bytes()[:5] == b"%PDF-"
-    assert sorted(os.listdir(tmp_path)) == ["fig.pdf", "fig.png"]
-
-
-def test_save_figure_under_a_file_fails_cleanly(tmp_path: Path) -> None:
-    blocker = tmp_path / "blocker"
-    blocker.write_text("a file, not a folder")
-    with pytest.raises(HybridNavError, match="cannot write the figure") as info:
-        save_figure(_small_figure(), blocker / "out", "figure_4")
-    assert str(blocker / "out" / "figure_4.png") in str(info.value)
-    assert sorted(os.listdir(tmp_path)) == ["blocker"]
-    assert blocker.read_text() == "a file, not a folder"
-
-
-@pytest.mark.parametrize(
-    ("error", "expected"),
-    [(OSError(28, "No space left on device"), HybridNavError), (ValueError("bug"), ValueError)],
-    ids=["os-error", "other-error"],
-)
-def test_save_figure_failing_render_removes_temp_file(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, error: Exception, expected: type
-) -> None:
-    fig = _small_figure()
-
-    def broken_savefig(handle: Any, **_: Any) -> None:
-        handle.write(b"half a figure")
-        raise error
-
-    monkeypatch.setattr(fig, "savefig", broken_savefig)
-    with pytest.raises(expected) as info:
-        save_figure(fig, tmp_path, "figure_4")
-    if expected is HybridNavError:
-        assert str(info.value).startswith(f"{tmp_path / 'figure_4.png'}: cannot write the figure")
-        assert "No space left on device" in str(info.value)
-    assert os.listdir(tmp_path) == []
-
-
-@pytest.mark.parametrize("stem", ["", "a/b", ".."])
-def test_save_figure_rejects_bad_stems(tmp_path: Path, stem: str) -> None:
-    with pytest.raises(HybridNavError, match="stem must be a plain file name"):
-        save_figure(_small_figure(), tmp_path, stem)
-    assert os.listdir(tmp_path) == []

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from hybridnav.app.build import node
+from hybridnav.app.config import node
 from hybridnav.plugins import sims
 from hybridnav.protocols import SimBackend
 from hybridnav.resources import data_dir

@@ -1,0 +1,35 @@
+"""From a config to objects: a trained model is loaded at this edge, and nowhere deeper."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hybridnav.app.build import build_reacher
+from hybridnav.control.ekm import EKMReacher
+from hybridnav.errors import HybridNavError
+from hybridnav.io.ekm_file import read_model
+
+
+def test_a_model_runs_the_trial_asked_for(compose_cfg, ci_model: Path) -> None:
+    reacher = build_reacher(compose_cfg("run", "reacher=ekm", f"model={ci_model}", "model_trial=0"))
+    assert isinstance(reacher, EKMReacher)
+    stored = read_model(ci_model).models[0]
+    np.testing.assert_array_equal(reacher.model.control_matrices, stored.control_matrices)
+    assert reacher.model.settings == stored.settings
+    with pytest.raises(HybridNavError, match=r"^model_trial: .* has trials 0\.\.0, got 3"):
+        build_reacher(compose_cfg("run", "reacher=ekm", f"model={ci_model}", "model_trial=3"))
+
+
+def test_a_bad_model_file_is_one_line_naming_it(compose_cfg, tmp_path: Path) -> None:
+    path = tmp_path / "ekm.h5"
+    path.write_text("not a model\n")
+    with pytest.raises(HybridNavError, match=r"ekm\.h5: not a readable HDF5 file"):
+        build_reacher(compose_cfg("run", "reacher=ekm", f"model={path}"))
+
+
+def test_a_reacher_that_takes_no_map_refuses_a_model(compose_cfg, ci_model: Path) -> None:
+    with pytest.raises(HybridNavError, match=r"^model: reacher=classic runs no trained map"):
+        build_reacher(compose_cfg("run", "reacher=classic", f"model={ci_model}"))
