@@ -137,6 +137,7 @@ UNUSED: dict[str, dict[str, str]] = {
     },
 }
 """Keys a verb composes but never reads, and why: an override of one is refused."""
+_PERIODS = ("runtime.reach_period_ms", "runtime.avoid_period_ms")
 _WITH_MODEL = "a trained map (model=) runs with the settings it was trained with"
 
 
@@ -158,6 +159,13 @@ def refuse_unused(verb: str, args: Sequence[str]) -> None:
         why = UNUSED.get(verb, {}).get(key)
         if why is not None:
             raise HybridNavError(f"override {key}: not used by hnav {verb}: {why}")
+    if verb in ("train", "eval"):
+        for key in keys:
+            if key.startswith("runtime.") and key not in _PERIODS:
+                raise HybridNavError(
+                    f"override {key}: not used by hnav {verb}: the §3.1 protocol takes the "
+                    "module periods from runtime: and its own rules from protocol:"
+                )
     if verb == "run" and "model" in keys:
         for key in keys:
             if key.startswith("reacher.") and key != "reacher.name":
