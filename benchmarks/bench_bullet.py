@@ -42,8 +42,9 @@ from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import WheelSpeeds
 from hybridnav.trials.arena import Arena
 from hybridnav.trials.backend import OnBackend, run_test_on_backend
-from hybridnav.trials.compiled import start_trial, train_until
+from hybridnav.trials.compiled import train_until
 from hybridnav.trials.protocol import ProtocolSettings, TrialStreams, training_targets
+from hybridnav.trials.state import start_trial
 from hybridnav.world.files import load_world, resolve_world
 
 SIMS = ("pybullet", "pybullet_fast", "kinematic")

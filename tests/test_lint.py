@@ -1,4 +1,5 @@
-"""The code stays ruff-clean, formatted, and type-checked (mypy strict on hybridnav/)."""
+"""The code stays ruff-clean, formatted, type-checked (mypy strict on hybridnav/) and layered
+(the import-linter contracts of pyproject.toml)."""
 
 from __future__ import annotations
 
@@ -30,3 +31,9 @@ def test_ruff(args: list[str]) -> None:
 def test_mypy_strict() -> None:
     result = subprocess.run([_tool("mypy")], cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_import_layers_and_no_cycles() -> None:
+    result = subprocess.run([_tool("lint-imports")], cwd=ROOT, capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "0 broken" in result.stdout

@@ -13,8 +13,8 @@ from hybridnav.errors import HybridNavError
 from hybridnav.io.hdf5 import atomic_h5, open_checked, read_array, read_attr, read_dataset
 from hybridnav.trials.arena import Arena
 from hybridnav.trials.assessment import ReachingMetrics
-from hybridnav.trials.compiled import TrialState, start_trial
 from hybridnav.trials.protocol import TrialStreams
+from hybridnav.trials.state import TrialState, start_trial
 
 CHECKPOINT_SCHEMA = "hybridnav.ekm_checkpoint"
 CHECKPOINT_VERSION = 1

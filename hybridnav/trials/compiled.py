@@ -4,74 +4,28 @@
 engine trains in chunks of the compiled training loop and tests in the compiled test loop
 (:mod:`hybridnav.trials._kernel`), with the noise drawn ahead from the same streams in the
 same order as the runtime would, so the arrays are the runtime's bit for bit (a test trains
-300 steps both ways).  Its state is a :class:`TrialState`, which a checkpoint keeps.
+300 steps both ways).  Its state is a :class:`~hybridnav.trials.state.TrialState`, which a checkpoint keeps.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.signals import FloatArray
-from hybridnav.sim.noise import NoiseRows
 from hybridnav.trials.arena import Arena
 from hybridnav.trials.assessment import ReachingMetrics, TargetOutcomes
+from hybridnav.trials.checkpoint import read_checkpoint, write_checkpoint
 from hybridnav.trials.protocol import (
     ProtocolSettings,
     TrialStreams,
     training_targets,
     trial_test_inputs,
 )
-
-
-@dataclass(slots=True, eq=False)
-class TrialState:
-    """Everything a training trial needs to continue: what a checkpoint stores.
-
-    Attributes:
-        model: the map so far.
-        kernel_state: the compiled loop's state vector (pose, wheels, tick bookkeeping).
-        steps_done: training steps so far.
-        motor_rows: the simulator noise stream, as :meth:`NoiseRows.state` gives it.
-        sense_rng, sense_pending: the sensing noise generator and the draws taken ahead
-            of use; explore_rng, explore_pending: the same for exploration noise.
-        curve: one :class:`ReachingMetrics` per test so far, with the step it ran at.
-    """
-
-    model: EkmModel
-    kernel_state: FloatArray
-    steps_done: int
-    motor_rows: NoiseRows
-    sense_rng: np.random.Generator
-    sense_pending: FloatArray
-    explore_rng: np.random.Generator
-    explore_pending: FloatArray
-    curve_steps: list[int] = field(default_factory=list)
-    curve: list[ReachingMetrics] = field(default_factory=list)
-
-
-def start_trial(model: EkmModel, arena: Arena, streams: TrialStreams) -> TrialState:
-    """A trial at step 0 that trains ``model`` in place, the robot at the origin."""
-    from hybridnav.trials import _kernel as kernel
-
-    sim_rng, sense_rng = streams.generator("run").spawn(2)
-    rows = NoiseRows(sim_rng, 2, arena.n_ir)
-    rows.take()  # the backend's reset reads the IR sensors once
-    state = np.zeros(kernel.N_STATE)
-    state[kernel.S_UPDATES] = float(model.updates)
-    return TrialState(
-        model=model,
-        kernel_state=state,
-        steps_done=0,
-        motor_rows=rows,
-        sense_rng=sense_rng,
-        sense_pending=np.empty((0, 2)),
-        explore_rng=streams.generator("explore"),
-        explore_pending=np.empty((0, 2)),
-    )
+from hybridnav.trials.state import TrialState, start_trial
 
 
 def train_until(
@@ -238,8 +192,6 @@ class CompiledEngine:
 
     def save(self, path: str, fingerprint: str) -> None:
         """Keep the trial's state in a checkpoint file."""
-        from hybridnav.trials.checkpoint import write_checkpoint
-
         write_checkpoint(path, self.state, fingerprint)
 
     def close(self) -> None:
@@ -271,7 +223,5 @@ class CompiledKinematic:
         streams: TrialStreams,
     ) -> CompiledEngine:
         """The engine a checkpoint kept; one from another configuration is refused."""
-        from hybridnav.trials.checkpoint import read_checkpoint
-
         state = read_checkpoint(path, fingerprint, settings, self.arena, streams)
         return CompiledEngine(state, self.arena, protocol, streams)

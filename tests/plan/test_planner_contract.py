@@ -1,98 +1,67 @@
-"""What every checkpoint planner promises, on every shipped world (cells and grid alike)."""
+"""The Planner contract (hybridnav.plan.contract): both planners pass it, broken ones do not."""
 
 from __future__ import annotations
 
-import itertools
-from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-from plan_checks import RADIUS_M, WORLDS, assert_valid_plan, three_rooms
 
 from hybridnav.plan.cells import CellsPlanner
+from hybridnav.plan.contract import check_planner
 from hybridnav.plan.grid import GridPlanner
-from hybridnav.signals import Pose
-from hybridnav.world.files import load_world, resolve_world
-from hybridnav.world.geometry import clearance, inside_solid, solid_geometry
-from hybridnav.world.model import World
-
-PLANNERS = [CellsPlanner, GridPlanner]
+from hybridnav.world.files import list_worlds
 
 
-def _built(planner: type, world: World) -> Any:
-    """The planner with its defaults, the grid coarsened to at most 1000 cells a side (it
-    refuses the 100 m training field at 1 cm)."""
-    if planner is GridPlanner:
-        b = world.bounds
-        span_m = max(b.x_max_m - b.x_min_m, b.y_max_m - b.y_min_m)
-        return GridPlanner(resolution_m=max(0.01, span_m / 1000))
-    return planner()
+def _grid() -> GridPlanner:
+    return GridPlanner()
 
 
-@pytest.mark.parametrize("planner", PLANNERS, ids=["cells", "grid"])
-@pytest.mark.parametrize("path", WORLDS, ids=[p.stem for p in WORLDS])
-def test_valid_plan_on_every_shipped_world(planner: type, path: Path) -> None:
-    world = load_world(path).known()
-    plan = _built(planner, world).plan(world, world.start, world.goal_m)
-    assert_valid_plan(world, world.start.xy_m, plan)
+@pytest.mark.parametrize("factory", [CellsPlanner, _grid], ids=["cells", "grid"])
+def test_the_planners_pass_the_contract_on_the_rooms(factory: Any) -> None:
+    rooms = [p.stem for p in list_worlds() if p.stem.startswith("three_rooms")]
+    check_planner(factory, worlds=rooms)
 
 
-@pytest.mark.parametrize("planner", PLANNERS, ids=["cells", "grid"])
-@pytest.mark.parametrize("path", WORLDS, ids=[p.stem for p in WORLDS])
-def test_valid_plan_when_every_obstacle_is_known(planner: type, path: Path) -> None:
-    # the full world: discs and concave polygons, the decomposition's harder cases
-    world = load_world(path)
-    plan = _built(planner, world).plan(world, world.start, world.goal_m)
-    assert_valid_plan(world, world.start.xy_m, plan)
-
-
-@pytest.mark.parametrize("planner", PLANNERS, ids=["cells", "grid"])
 @pytest.mark.parametrize(
-    "xy",
-    [
-        (0.5, 0.35),  # the west doorway's centre
-        (0.5, 0.32),  # in the west doorway, off centre: outside F
-        (1.0, 0.10),  # in the lower doorway, off centre
-        (0.12, 0.028),  # 3 mm beyond the radius from the bottom wall
-        (0.028, 0.25),  # near the west edge
-        (0.468, 0.2),  # near the west face of the wall at x = 0.5
-        (0.6, 0.45),  # in the middle room's corner, behind the wall end
-    ],
+    "factory",
+    [CellsPlanner, lambda: GridPlanner(resolution_m=0.1)],  # 1000 cells a side at most
+    ids=["cells", "grid at 10 cm"],
 )
-def test_replan_from_a_doorway_or_near_a_wall(planner: type, xy) -> None:
-    world = three_rooms()
-    plan = planner().plan(world, Pose(*xy, 0.0), world.goal_m)
-    assert_valid_plan(world, np.array(xy), plan)
+def test_the_planners_plan_in_the_open_fields(factory: Any) -> None:
+    """The 100 m field at 1 cm would be 10^8 cells, which the grid refuses: it plans coarser."""
+    check_planner(factory, worlds=["open_field", "open_field_large"], rooms=False)
 
 
-@pytest.mark.parametrize("planner", PLANNERS, ids=["cells", "grid"])
-@pytest.mark.parametrize("name", ["three_rooms_static_obstacle", "three_rooms_u_trap"])
-def test_random_starts_and_goals_give_valid_plans(planner: type, name, rng) -> None:
-    world = load_world(resolve_world(name))  # the disc or the concave trap known
-    geometry = solid_geometry(world)
-    points = rng.uniform([0.0, 0.0], [1.5, 0.5], (400, 2))
-    outside = ~inside_solid(points, geometry, np.array([0.0, 0.0, 1.5, 0.5]))
-    points = points[outside & (clearance(points, geometry) >= RADIUS_M)][:60]
-    plans = planner()
-    for start, goal in itertools.pairwise(points):
-        plan = plans.plan(world, Pose(*start, 0.0), goal)
-        assert_valid_plan(replace(world, goal_m=goal), start, plan)
+class _StraightToGoal:
+    """Ignores the walls."""
+
+    def plan(self, world: Any, start: Any, goal_xy_m: Any) -> np.ndarray:
+        return np.asarray(goal_xy_m, dtype=np.float64).reshape(1, 2)
 
 
-@pytest.mark.parametrize("planner", PLANNERS, ids=["cells", "grid"])
+class _NeverUnreachable(CellsPlanner):
+    """Plans as cells does, but returns the goal where cells finds no way."""
+
+    def plan(self, world: Any, start: Any, goal_xy_m: Any) -> np.ndarray:
+        found = super().plan(world, start, goal_xy_m)
+        return found if len(found) else np.asarray(goal_xy_m, dtype=np.float64).reshape(1, 2)
+
+
+class _Float32(CellsPlanner):
+    def plan(self, world: Any, start: Any, goal_xy_m: Any) -> np.ndarray:
+        return super().plan(world, start, goal_xy_m).astype(np.float32)
+
+
 @pytest.mark.parametrize(
-    ("closed", "goal"),
+    ("broken", "clause"),
     [
-        (("lower", "upper"), (1.35, 0.15)),  # the east room cut off
-        ((), (0.5, 0.1)),  # inside the wall at x = 0.5
-        ((), (1.35, 0.01)),  # closer than the radius to the bottom wall
-        ((), (1.6, 0.2)),  # outside the bounds
+        (_StraightToGoal, "keeps the radius|is clear"),
+        (_NeverUnreachable, "an unreachable goal"),
+        (_Float32, "a plan is float64"),
     ],
+    ids=["through walls", "no empty plan", "float32"],
 )
-def test_unreachable_goal_is_an_empty_plan(planner: type, closed, goal) -> None:
-    world = three_rooms(*closed)
-    plan = planner().plan(world, world.start, np.array(goal))
-    assert plan.shape == (0, 2)
-    assert plan.dtype == np.float64
+def test_a_broken_planner_is_caught_naming_the_clause(broken: Any, clause: str) -> None:
+    with pytest.raises(AssertionError, match=f"Planner contract: .*({clause})"):
+        check_planner(broken, worlds=["three_rooms"], random_pairs=5)

@@ -16,9 +16,10 @@ from hybridnav.robot.spec import RobotSpec
 from hybridnav.trials.arena import Arena
 from hybridnav.trials.assessment import ReachingMetrics
 from hybridnav.trials.backend import OnBackend, run_test_on_backend
-from hybridnav.trials.compiled import run_test, start_trial, train_until
+from hybridnav.trials.compiled import run_test, train_until
 from hybridnav.trials.engine import TrialJob, run_trial
 from hybridnav.trials.protocol import ProtocolSettings, TrialStreams, training_targets
+from hybridnav.trials.state import start_trial
 from hybridnav.world.files import load_world, resolve_world
 from hybridnav.world.model import World
 

@@ -14,8 +14,9 @@ from hybridnav.robot.spec import RobotSpec
 from hybridnav.trials.arena import Arena
 from hybridnav.trials.assessment import ReachingMetrics
 from hybridnav.trials.checkpoint import read_checkpoint, write_checkpoint
-from hybridnav.trials.compiled import run_test, start_trial, train_until
+from hybridnav.trials.compiled import run_test, train_until
 from hybridnav.trials.protocol import ProtocolSettings, TrialStreams, training_targets
+from hybridnav.trials.state import start_trial
 from hybridnav.world.files import load_world, resolve_world
 
 ARRAYS = ("lattice", "sensory_weights", "control_matrices", "direct_outputs")

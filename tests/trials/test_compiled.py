@@ -15,9 +15,10 @@ from hybridnav.runtime.events import EventKind
 from hybridnav.trials.arena import Arena
 from hybridnav.trials.assessment import ReachingMetrics
 from hybridnav.trials.backend import train_in_runtime
-from hybridnav.trials.compiled import CompiledKinematic, run_test, start_trial, train_until
+from hybridnav.trials.compiled import CompiledKinematic, run_test, train_until
 from hybridnav.trials.engine import TrialJob, run_trial, run_trials
 from hybridnav.trials.protocol import ProtocolSettings, TrialStreams, training_targets
+from hybridnav.trials.state import start_trial
 from hybridnav.world.files import load_world, resolve_world
 
 
