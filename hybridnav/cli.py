@@ -210,12 +210,13 @@ def models(
     )
     for e in entries:
         m = e.metrics
-        error = "-" if m.get("E_m") is None else f"{1000 * m['E_m']:.2f}"
-        p5 = "-" if m.get("P_5mm") is None else f"{m['P_5mm']:.3f}"
-        t25 = "-" if m.get("T_25mm") is None else f"{m['T_25mm']:.2f}"
+        error = "-" if m is None else f"{m.E_mm:.2f}"
+        p5 = "-" if m is None or m.P_5mm is None else f"{m.P_5mm:.3f}"
+        t25 = "-" if m is None or m.T_25mm is None else f"{m.T_25mm:.2f}"
+        sim = "-" if m is None else m.sim
         typer.echo(
             f"{e.name:16s} {e.mapping:8s} {error:>7s} {p5:>6s} {t25:>7s} "
-            f"{f'{e.n_trials} x {e.training_steps:,}':>15s} {m.get('sim', '-'):10s} "
+            f"{f'{e.n_trials} x {e.training_steps:,}':>15s} {sim:10s} "
             f"{'-' if e.seed is None else e.seed:>4} {e.git_commit[:8]:9s} {e.created_utc}"
         )
     typer.echo(f"({len(entries)} model(s) in {where}/; use one with model=NAME)")
@@ -240,7 +241,7 @@ def report(
 ) -> None:
     """Tabulate a sweep (Markdown, CSV): every job, means and stds over seeds; plot a metric."""
     with user_errors():
-        from hybridnav.app.report import groups_markdown, write_report
+        from hybridnav.app.sweep_report import groups_markdown, write_report
 
         result, written = write_report(sweep_dir, out, metric=metric, param=param)
     typer.echo(groups_markdown(result))

@@ -20,7 +20,7 @@ import numpy as np
 
 from hybridnav.errors import HybridNavError
 from hybridnav.io.ekm_file import ModelFile, read_model
-from hybridnav.io.files import read_json_object
+from hybridnav.io.metrics import ReachingFigures, TrainingMetrics
 
 PANEL_ORDER = ("direct", "indirect")  # the paper's Fig. 6: (a) direct, (b) indirect
 
@@ -46,49 +46,39 @@ def _order(mapping: str) -> int:
     return PANEL_ORDER.index(mapping) if mapping in PANEL_ORDER else len(PANEL_ORDER)
 
 
-def read_metrics(model: ModelFile) -> dict[str, Any] | None:
+def read_metrics(model: ModelFile) -> TrainingMetrics | None:
     """The ``metrics.json`` beside a model file, if there is one."""
     path = model.path.parent / "metrics.json"
-    if not path.is_file():
-        return None
-    doc = read_json_object(path)
-    if doc.get("schema") != "hybridnav.metrics":
-        raise HybridNavError(f"{path}: schema: expected hybridnav.metrics")
-    return doc
+    return TrainingMetrics.read(path) if path.is_file() else None
 
 
-def _by_epsilon(rows: list[dict[str, Any]], key: str, eps: list[str]) -> np.ndarray:
-    try:
-        return np.array(
-            [[np.nan if r[key][e] is None else float(r[key][e]) for e in eps] for r in rows]
-        )
-    except (KeyError, TypeError, ValueError) as err:
-        raise HybridNavError(
-            f"metrics.json: per_trial[].{key}: missing or malformed ({err})"
-        ) from err
-
-
-def epsilon_curves(doc: dict[str, Any]) -> tuple[Any, Any]:
-    """(EKM, oracle) :class:`~hybridnav.plots.ekm.EpsilonCurves` from a metrics document."""
+def epsilon_curves(doc: TrainingMetrics) -> tuple[Any, Any]:
+    """(EKM, oracle) :class:`~hybridnav.plots.ekm.EpsilonCurves` of every trial in ``doc``."""
     from hybridnav.plots.ekm import EpsilonCurves
 
-    rows = doc.get("per_trial")
-    if not isinstance(rows, list) or not rows:
-        raise HybridNavError("metrics.json: per_trial: missing or empty")
-    eps = list(rows[0]["reach_probability"])
+    if not doc.per_trial:
+        raise HybridNavError(f"{doc.model}: metrics.json: per_trial: empty")
+    eps = list(doc.per_trial[0].figures.reach_probability)
     eps_m = np.array([float(e) for e in eps])
-    oracle_rows = [r["oracle"] for r in rows]
-    ekm = EpsilonCurves(
-        eps_m,
-        _by_epsilon(rows, "reach_probability", eps),
-        _by_epsilon(rows, "time_to_target_steps_per_m", eps),
+
+    def table(rows: list[ReachingFigures], key: str) -> np.ndarray:
+        return np.array(
+            [
+                [np.nan if (v := getattr(r, key).get(e)) is None else float(v) for e in eps]
+                for r in rows
+            ]
+        )
+
+    ekm = [t.figures for t in doc.per_trial]
+    oracle = [t.oracle for t in doc.per_trial]
+    return (
+        EpsilonCurves(
+            eps_m, table(ekm, "reach_probability"), table(ekm, "time_to_target_steps_per_m")
+        ),
+        EpsilonCurves(
+            eps_m, table(oracle, "reach_probability"), table(oracle, "time_to_target_steps_per_m")
+        ),
     )
-    oracle = EpsilonCurves(
-        eps_m,
-        _by_epsilon(oracle_rows, "reach_probability", eps),
-        _by_epsilon(oracle_rows, "time_to_target_steps_per_m", eps),
-    )
-    return ekm, oracle
 
 
 def draw_figures(run_dirs: Sequence[Path], out_dir: Path) -> list[Path]:

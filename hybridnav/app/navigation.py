@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -22,8 +21,8 @@ if TYPE_CHECKING:
 
 def run(cfg: DictConfig) -> RunOutput:
     """One navigation run (``hnav run``): writes ``trajectory.h5`` and ``metrics.json``."""
-    from hybridnav.io.files import atomic_write_text
     from hybridnav.io.hdf5 import atomic_h5
+    from hybridnav.io.metrics import RunDocument
     from hybridnav.io.provenance import provenance
     from hybridnav.io.trajectory import SCHEMA, SCHEMA_VERSION, TrajectoryWriter, write_run
     from hybridnav.runtime.metrics import run_metrics
@@ -61,11 +60,7 @@ def run(cfg: DictConfig) -> RunOutput:
         group = f.create_group("metrics")
         for key, value in metrics.as_dict().items():
             group.attrs[key] = "none" if value is None else value
-    doc = {"schema": "hybridnav.run_metrics", "schema_version": 1, **metrics.as_dict()}
-    doc["provenance"] = prov
-    metrics_path = atomic_write_text(
-        out / "metrics.json", json.dumps(doc, indent=2, allow_nan=False) + "\n"
-    )
+    metrics_path = RunDocument(metrics, prov).write(out / "metrics.json")
     print(describe(metrics))
     return RunOutput(path, metrics_path, metrics.outcome)
 

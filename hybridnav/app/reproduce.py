@@ -16,30 +16,34 @@ wrote, so the report says exactly what ``hnav train`` and ``hnav run`` would.
 
 from __future__ import annotations
 
-import json
 import os
 import platform
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
-from hybridnav.app.config import check_seed
+from hybridnav.app.config import check_seed, resolved_yaml
+from hybridnav.app.paper_report import MAPPINGS, STABLE_FACTOR, report_markdown
 from hybridnav.errors import HybridNavError, check_number
-from hybridnav.io.files import read_json_object
+from hybridnav.io.files import atomic_write_text
+from hybridnav.io.metrics import (
+    PaperRow,
+    ReachingSummary,
+    Reproduction,
+    RobustnessDoc,
+    RobustnessRow,
+    RunDocument,
+    ScenarioResult,
+    TrainingMetrics,
+)
 from hybridnav.resources import data_dir
 
-SCHEMA = "hybridnav.reproduction"
-SCHEMA_VERSION = 1
-MAPPINGS = ("indirect", "direct")
-STABLE_FACTOR = 1.5
-"""Fig. 4's "E began to stabilise at": the first test from which E stays within this factor
-of its final value (the paper does not define it)."""
 _PACKAGES = ("numpy", "numba", "hydra-core", "omegaconf", "h5py", "matplotlib", "shapely")
 
 
@@ -209,7 +213,7 @@ def reproduce(cfg: DictConfig, started: float | None = None) -> list[Path]:
         )
         run_outputs[scenario] = navigation.run(run_cfg)
     stage_s["scenarios"] = time.perf_counter() - t0
-    robustness: list[dict[str, Any]] = []
+    robustness: list[RobustnessRow] = []
     if settings.robustness_seeds:
         _stage(3, n_stages, f"each scenario over {settings.robustness_seeds} seeds")
         t0 = time.perf_counter()
@@ -222,34 +226,31 @@ def reproduce(cfg: DictConfig, started: float | None = None) -> list[Path]:
         written += save_run_figure(read_trajectory(output.trajectory), out / scenario)
     stage_s["figures"] = time.perf_counter() - t0
     reaching = {m: reaching_summary(models[m]) for m in MAPPINGS}
-    scenarios = {s: read_json_object(o.metrics) for s, o in run_outputs.items()}
-    prov = provenance(OmegaConf.to_yaml(cfg, resolve=True), settings.seed)
+    scenarios = {
+        s: ScenarioResult(RunDocument.read(o.metrics), PAPER_SCENARIOS.get(s, ""))
+        for s, o in run_outputs.items()
+    }
+    prov = provenance(resolved_yaml(cfg), settings.seed)
     prov["git_commit"] = commit
-    doc = {
-        "schema": SCHEMA,
-        "schema_version": SCHEMA_VERSION,
-        **prov,
-        "scale": settings.scale,
-        "scenario_sim": settings.scenario_sim,
-        "train_sim": settings.train_sim,
-        "versions": versions(),
-        "machine": {"cpus": os.cpu_count(), "platform": platform.platform()},
-        "reaching": reaching,
-        "paper_comparison": comparison_rows(reaching),
-        "scenarios": {s: {**m, "paper": PAPER_SCENARIOS.get(s, "")} for s, m in scenarios.items()},
-        "robustness": robustness,
-        "files": {
+    doc = Reproduction(
+        provenance=prov,
+        scale=settings.scale,
+        scenario_sim=settings.scenario_sim,
+        train_sim=settings.train_sim,
+        versions=versions(),
+        machine={"cpus": os.cpu_count(), "platform": platform.platform()},
+        reaching=reaching,
+        paper_comparison=comparison_rows(reaching),
+        scenarios=scenarios,
+        robustness=robustness,
+        files={
             "models": {m: str(p) for m, p in models.items()},
             "trajectories": {s: str(o.trajectory) for s, o in run_outputs.items()},
         },
-        "stage_wall_s": stage_s,
-        "wall_s": time.perf_counter() - t_start,
-    }
-    from hybridnav.io.files import atomic_write_text
-
-    written.append(
-        atomic_write_text(out / "metrics.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
+        stage_wall_s=stage_s,
+        wall_s=time.perf_counter() - t_start,
     )
+    written.append(doc.write(out / "metrics.json"))
     written.append(atomic_write_text(out / "REPORT.md", report_markdown(doc, written)))
     return written
 
@@ -258,7 +259,7 @@ def _stage(k: int, n: int, what: str) -> None:
     print(f"[{k}/{n}] {what}", flush=True)
 
 
-def _robustness(settings: Settings, model: Path) -> list[dict[str, Any]]:
+def _robustness(settings: Settings, model: Path) -> list[RobustnessRow]:
     from hybridnav.app.robustness import VARIANTS, run_sweep, scenario_configs
 
     configs = scenario_configs(
@@ -267,9 +268,7 @@ def _robustness(settings: Settings, model: Path) -> list[dict[str, Any]]:
     workers = settings.workers or os.cpu_count() or 1
     target = settings.out_dir / "robustness"
     run_sweep(configs, settings.robustness_seeds, list(VARIANTS), workers, target)
-    doc = read_json_object(target / "robustness.json")
-    table = doc.get("table")
-    return list(table) if isinstance(table, list) else []
+    return RobustnessDoc.read(target / "robustness.json").table
 
 
 def stable_step(steps: np.ndarray, error_m: np.ndarray, factor: float = STABLE_FACTOR) -> int:
@@ -282,48 +281,42 @@ def stable_step(steps: np.ndarray, error_m: np.ndarray, factor: float = STABLE_F
     return int(steps[min(first, len(steps) - 1)])
 
 
-def reaching_summary(model_path: Path) -> dict[str, Any]:
+def reaching_summary(model_path: Path) -> ReachingSummary:
     """The §3.1 figures of one trained model, read from its ``metrics.json`` and ``ekm.h5``."""
     from hybridnav.io.ekm_file import read_model
 
-    doc = read_json_object(model_path.parent / "metrics.json")
-    model = read_model(model_path)
-
-    def at(key: str, eps: str) -> float | None:
-        value = doc[key].get(eps)
-        return None if value is None else float(value)
-
-    t_25 = at("time_to_target_steps_per_m", "0.025")
-    oracle_t = doc["oracle"]["time_to_target_steps_per_m"].get("0.025")
-    summary = {
-        "mapping": doc["mapping"],
-        "model": str(model_path),
-        "n_trials": doc["n_trials"],
-        "n_targets": doc["n_targets"],
-        "train_steps": model.curve.steps[-1].item() if model.curve is not None else None,
-        "E_mm": 1000 * float(doc["mean_positioning_error_m"]),
-        "median_E_mm": 1000 * float(doc["median_positioning_error_m"]),
-        "trial_E_mm": [1000 * float(t["mean_positioning_error_m"]) for t in doc["per_trial"]],
-        "P_5mm": at("reach_probability", "0.005"),
-        "P_25mm": at("reach_probability", "0.025"),
-        "T_5mm": at("time_to_target_steps_per_m", "0.005"),
-        "T_25mm": t_25,
-        "oracle_T_25mm": oracle_t,
-        "oracle_E_mm": 1000 * float(doc["oracle"]["mean_positioning_error_m"]),
-        "max_d_m": float(doc["max_sensory_distance_m"]),
-        "capped_fraction": float(doc["capped_fraction"]),
-        "stable_step": None,
-        "train_wall_s": doc.get("timing", {}).get("train_wall_s"),
-    }
-    if model.curve is not None and len(model.curve.steps) > 1:
-        summary["stable_step"] = stable_step(
-            model.curve.steps, model.curve.mean_positioning_error_m
-        )
-    return summary
+    doc = TrainingMetrics.read(model_path.parent / "metrics.json")
+    curve = read_model(model_path).curve
+    stable = None
+    if curve is not None and len(curve.steps) > 1:
+        stable = stable_step(curve.steps, curve.mean_positioning_error_m)
+    return ReachingSummary(
+        mapping=doc.mapping,
+        model=str(model_path),
+        n_trials=doc.n_trials,
+        n_targets=doc.n_targets,
+        train_steps=curve.steps[-1].item() if curve is not None else None,
+        E_mm=doc.E_mm,
+        median_E_mm=1000 * doc.pooled.median_positioning_error_m,
+        trial_E_mm=[t.figures.E_mm for t in doc.per_trial],
+        P_5mm=doc.P_5mm,
+        P_25mm=doc.P_25mm,
+        T_5mm=doc.T_5mm,
+        T_25mm=doc.T_25mm,
+        oracle_T_25mm=doc.oracle.T(0.025),
+        oracle_E_mm=doc.oracle.E_mm,
+        max_d_m=doc.max_sensory_distance_m,
+        capped_fraction=doc.pooled.capped_fraction,
+        stable_step=stable,
+        train_wall_s=doc.timing.get("train_wall_s"),
+    )
 
 
-def comparison_rows(reaching: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
-    """The paper's figures next to the measured ones, with a verdict where one applies."""
+def comparison_rows(reaching: Mapping[str, Any]) -> list[PaperRow]:
+    """The paper's figures next to the measured ones, with a verdict where one applies.
+
+    ``reaching`` maps a mapping to its :class:`ReachingSummary` (or any mapping of its keys).
+    """
     rows = []
     for fig in PAPER_FIGURES:
         value = reaching[fig.mapping].get(fig.key)
@@ -331,15 +324,7 @@ def comparison_rows(reaching: dict[str, dict[str, Any]]) -> list[dict[str, Any]]
         if fig.better is not None and value is not None:
             verdict = "as good or better" if fig.better(float(value)) else "not reached"
         rows.append(
-            {
-                "index": fig.index,
-                "mapping": fig.mapping,
-                "paper": fig.paper,
-                "measured": value,
-                "unit": fig.unit,
-                "where": fig.where,
-                "verdict": verdict,
-            }
+            PaperRow(fig.index, fig.mapping, fig.paper, value, fig.unit, fig.where, verdict)
         )
     return rows
 
@@ -356,171 +341,3 @@ def versions() -> dict[str, str]:
 
     found["hybridnav"] = __version__
     return found
-
-
-def _fmt(value: Any, unit: str) -> str:
-    if value is None:
-        return "—"
-    if unit == "steps":
-        return f"{int(value):,} steps"
-    if unit == "mm":
-        return f"{value:.2f} mm"
-    if unit == "m":
-        return f"{value:.3f} m"
-    if unit == "steps/m":
-        return f"{value:.2f} steps/m"
-    return f"{value:.3f}"
-
-
-def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
-    lines = ["| " + " | ".join(header) + " |", "| " + " | ".join("---" for _ in header) + " |"]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
-    return lines
-
-
-def _scenario_rows(doc: dict[str, Any]) -> list[list[str]]:
-    rows = []
-    for name, m in doc["scenarios"].items():
-        ratio = "—" if m.get("path_ratio") is None else f"{m['path_ratio']:.2f}"
-        to_goal = "—" if m.get("time_to_goal_s") is None else f"{m['time_to_goal_s']:.1f} s"
-        rows.append(
-            [
-                f"[{name}]({name}.png)",
-                m.get("paper", ""),
-                f"**{m['outcome']}**",
-                to_goal,
-                ratio,
-                str(m["contacts"]),
-                f"{1000 * m['min_clearance_m']:.1f} mm",
-                f"{m['replans']} ({m['plan_changes']} changed the plan)",
-            ]
-        )
-    return rows
-
-
-def _robustness_rows(doc: dict[str, Any]) -> list[list[str]]:
-    rows = []
-    for r in doc["robustness"]:
-        ratio = "—" if r["mean_path_ratio"] is None else f"{r['mean_path_ratio']:.2f}"
-        rows.append(
-            [
-                r["scenario"],
-                r["variant"],
-                str(r["runs"]),
-                f"{r['success_rate']:.0%}",
-                f"{r['mean_contacts']:.2f}",
-                ratio,
-            ]
-        )
-    return rows
-
-
-def report_markdown(doc: dict[str, Any], written: Sequence[Path]) -> str:
-    """``REPORT.md``: what was measured against the paper, and what made it."""
-    out = ["# hybridnav: the paper's Section 3, reproduced", ""]
-    reach = doc["reaching"]
-    ind = reach["indirect"]
-    out += [
-        f"Made by `hnav reproduce` (scale `{doc['scale']}`, seed {doc['seed']}, training on "
-        f"the {doc['train_sim']} backend, scenarios on the {doc['scenario_sim']} backend) in "
-        f"**{doc['wall_s']:.0f} s** on {doc['machine']['cpus']} "
-        f"core(s), {doc['created_utc']}, hybridnav {doc['hybridnav_version']} at commit "
-        f"`{doc['git_commit']}`.",
-        "",
-        f"Each mapping: {ind['n_trials']} trial(s) of {_fmt(ind['train_steps'], 'steps')}, "
-        f"tested on {ind['n_targets']} random targets per trial (§3.1). The scenarios run with "
-        "the indirect map's best trial.",
-        "",
-        "## Target reaching (§3.1, Figs. 4-6)",
-        "",
-    ]
-    rows = []
-    for row in doc["paper_comparison"]:
-        verdict = {"as good or better": "✓", "not reached": "✗ not reached"}.get(row["verdict"], "")
-        rows.append(
-            [
-                f"{row['index']}, {row['mapping']}",
-                row["paper"],
-                f"**{_fmt(row['measured'], row['unit'])}**",
-                verdict,
-                row["where"],
-            ]
-        )
-    out += _table(["figure", "paper", "measured", "", "where"], rows)
-    out += [
-        "",
-        f"E stabilises: the first test from which the trials' mean E stays within "
-        f"{STABLE_FACTOR:g} × its final value. T(25 mm) of the oracle (it knows the robot "
-        f"model exactly) on the same targets: {_fmt(ind['oracle_T_25mm'], 'steps/m')}.",
-        "",
-        *_table(
-            ["mapping", "E per trial", "median E", "T(5 mm)", "capped tests", "training wall"],
-            [
-                [
-                    m,
-                    ", ".join(f"{e:.2f}" for e in reach[m]["trial_E_mm"]) + " mm",
-                    _fmt(reach[m]["median_E_mm"], "mm"),
-                    _fmt(reach[m]["T_5mm"], "steps/m"),
-                    f"{reach[m]['capped_fraction']:.1%}",
-                    "—"
-                    if reach[m]["train_wall_s"] is None
-                    else f"{reach[m]['train_wall_s']:.1f} s",
-                ]
-                for m in MAPPINGS
-            ],
-        ),
-        "",
-        "![Fig. 4](fig4_positioning_error.png) ![Fig. 5](fig5_reaching.png)",
-        "",
-        "![Fig. 6](fig6_self_organisation.png)",
-        "",
-        "## Navigation (§3.2, Figs. 7-9)",
-        "",
-    ]
-    out += _table(
-        [
-            "scenario",
-            "paper",
-            "outcome",
-            "time to goal",
-            "path ÷ shortest",
-            "contacts",
-            "min clearance",
-            "replans",
-        ],
-        _scenario_rows(doc),
-    )
-    out += [""]
-    out += [f"![{name}]({name}.png)" for name in doc["scenarios"]]
-    if doc["robustness"]:
-        out += [
-            "",
-            "### Beyond the paper: each scenario over many seeds",
-            "",
-            "Nominal: the world as shipped, a new noise seed per run. Randomised: the obstacle, "
-            "the circling robot's phase and speed, or the closing time also drawn from the seed.",
-            "",
-        ]
-        out += _table(
-            ["scenario", "variant", "runs", "reached", "mean contacts", "path ÷ shortest"],
-            _robustness_rows(doc),
-        )
-    out += ["", "## What made this", ""]
-    out += _table(
-        ["stage", "wall time"], [[k, f"{v:.1f} s"] for k, v in doc["stage_wall_s"].items()]
-    )
-    out += [
-        "",
-        "Versions: " + ", ".join(f"{k} {v}" for k, v in doc["versions"].items()) + ".",
-        "",
-        "The config (`hnav reproduce` composes `conf/reproduce.yaml`; each part's full config is "
-        "in its own `metrics.json` under `train/` and `runs/`):",
-        "",
-        "```yaml",
-        doc["config_yaml"].rstrip(),
-        "```",
-        "",
-        "Files: " + ", ".join(f"`{p.name}`" for p in written if p.parent == written[0].parent),
-        "",
-    ]
-    return "\n".join(out)

@@ -24,6 +24,7 @@ from omegaconf import OmegaConf
 from hybridnav.app.build import build_experiment
 from hybridnav.app.config import seed_generators
 from hybridnav.errors import HybridNavError, check_number
+from hybridnav.io.metrics import RobustnessDoc, RobustnessRow
 from hybridnav.progress import counter, progress_display
 from hybridnav.runtime.metrics import run_metrics
 from hybridnav.workers import parallel_map
@@ -145,7 +146,7 @@ def run_one(job: RobustnessJob) -> dict[str, Any]:
     }
 
 
-def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+def summarise(rows: Sequence[dict[str, Any]]) -> list[RobustnessRow]:
     """Per (scenario, variant): runs, success rate, contacts, path ratio, clearance, time."""
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for row in rows:
@@ -158,28 +159,28 @@ def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
         for r in group:
             outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
         table.append(
-            {
-                "scenario": scenario,
-                "variant": variant,
-                "runs": len(group),
-                "success_rate": len(reached) / len(group),
-                "mean_contacts": float(np.mean([r["contacts"] for r in group])),
-                "runs_with_contact": sum(r["contacts"] > 0 for r in group),
-                "mean_path_ratio": float(np.mean(ratios)) if ratios else None,
-                "max_path_ratio": float(np.max(ratios)) if ratios else None,
-                "median_min_clearance_mm": 1000
+            RobustnessRow(
+                scenario=scenario,
+                variant=variant,
+                runs=len(group),
+                success_rate=len(reached) / len(group),
+                mean_contacts=float(np.mean([r["contacts"] for r in group])),
+                runs_with_contact=sum(r["contacts"] > 0 for r in group),
+                mean_path_ratio=float(np.mean(ratios)) if ratios else None,
+                max_path_ratio=float(np.max(ratios)) if ratios else None,
+                median_min_clearance_mm=1000
                 * float(np.median([r["min_clearance_m"] for r in group])),
-                "mean_time_to_goal_s": (
+                mean_time_to_goal_s=(
                     float(np.mean([r["time_to_goal_s"] for r in reached])) if reached else None
                 ),
-                "mean_replans": float(np.mean([r["replans"] for r in group])),
-                "outcomes": outcomes,
-            }
+                mean_replans=float(np.mean([r["replans"] for r in group])),
+                outcomes=outcomes,
+            )
         )
     return table
 
 
-def markdown_table(table: Sequence[dict[str, Any]]) -> str:
+def markdown_table(table: Sequence[RobustnessRow]) -> str:
     """The summary as a Markdown table."""
 
     def fmt(value: float | None, spec: str) -> str:
@@ -191,14 +192,14 @@ def markdown_table(table: Sequence[dict[str, Any]]) -> str:
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in table:
-        others = ", ".join(f"{k} {v}" for k, v in r["outcomes"].items() if k != "reached")
+        others = ", ".join(f"{k} {v}" for k, v in r.outcomes.items() if k != "reached")
         lines.append(
-            f"| {r['scenario']} | {r['variant']} | {r['runs']} "
-            f"| {100 * r['success_rate']:.0f} %{' (' + others + ')' if others else ''} "
-            f"| {r['mean_contacts']:.2f} | {r['runs_with_contact']} "
-            f"| {fmt(r['mean_path_ratio'], '.2f')} ({fmt(r['max_path_ratio'], '.2f')}) "
-            f"| {r['median_min_clearance_mm']:.1f} mm "
-            f"| {fmt(r['mean_time_to_goal_s'], '.1f')} s | {r['mean_replans']:.1f} |"
+            f"| {r.scenario} | {r.variant} | {r.runs} "
+            f"| {100 * r.success_rate:.0f} %{' (' + others + ')' if others else ''} "
+            f"| {r.mean_contacts:.2f} | {r.runs_with_contact} "
+            f"| {fmt(r.mean_path_ratio, '.2f')} ({fmt(r.max_path_ratio, '.2f')}) "
+            f"| {r.median_min_clearance_mm:.1f} mm "
+            f"| {fmt(r.mean_time_to_goal_s, '.1f')} s | {r.mean_replans:.1f} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -260,18 +261,8 @@ def run_sweep(
     runs = atomic_write_text(
         out_dir / "runs.jsonl", "".join(json.dumps(r, allow_nan=False) + "\n" for r in rows)
     )
-    doc = {
-        "schema": "hybridnav.robustness",
-        "schema_version": 1,
-        "seeds": seeds,
-        "variants": list(variants),
-        "wall_s": wall_s,
-        "simulated_s": simulated_s,
-        "table": table,
-    }
-    summary = atomic_write_text(
-        out_dir / "robustness.json", json.dumps(doc, indent=2, allow_nan=False) + "\n"
-    )
+    doc = RobustnessDoc(seeds, list(variants), wall_s, simulated_s, table)
+    summary = doc.write(out_dir / "robustness.json")
     report = atomic_write_text(out_dir / "robustness.md", markdown_table(table))
     print(markdown_table(table))
     print(

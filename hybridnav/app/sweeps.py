@@ -23,7 +23,6 @@ never use, and their job hooks run in the job's process, not the parent's.
 
 from __future__ import annotations
 
-import json
 import multiprocessing
 import os
 import sys
@@ -104,21 +103,13 @@ def _job_num() -> int | None:
 
 def record_status(folder: Path | None, status: str, exit_code: int, error: str = "") -> None:
     """Write ``job_status.json`` into ``folder``: how the job ended, and its error if any."""
-    from hybridnav.io.files import atomic_write_text
+    from hybridnav.io.metrics import JobStatus
 
     if folder is None:
         return
-    doc: dict[str, Any] = {
-        "schema": "hybridnav.job_status",
-        "schema_version": 1,
-        "status": status,
-        "exit_code": exit_code,
-        "error": error,
-        "job_num": _job_num(),
-        "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-    }
+    finished = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     try:
-        atomic_write_text(folder / STATUS_FILE, json.dumps(doc, indent=2) + "\n")
+        JobStatus(status, exit_code, error, _job_num(), finished).write(folder / STATUS_FILE)
     except HybridNavError as err:  # a full disk must not hide the job's own error
         print(f"hnav: warning: {' '.join(str(err).split())}", file=sys.stderr)
 
@@ -279,19 +270,19 @@ class _Progress:
             paths = list(self.sweep_dir.rglob(STATUS_FILE))
         except OSError:
             return
+        from hybridnav.io.metrics import JobStatus
+
         for path in paths:
             try:
                 if path.stat().st_mtime < self.started:
                     continue  # a job of an earlier sweep into the same folder
-                doc = json.loads(path.read_text())
-            except (OSError, ValueError):
+                status = JobStatus.read(path)
+            except (OSError, HybridNavError):
                 continue
-            num = doc.get("job_num")
-            if num not in self.nums:
+            if status.job_num is None or status.job_num not in self.nums:
                 continue
-            ok = doc.get("status") == "completed"
             folder = str(path.parent.absolute())  # as Hydra reports it, when the scan misses it
-            self.announce(JobResult(int(num), folder, ok, str(doc.get("error", ""))))
+            self.announce(JobResult(status.job_num, folder, status.completed, status.error))
 
     def announce(self, result: JobResult) -> None:
         """Print a line for a job that has just finished (once per job)."""

@@ -9,7 +9,7 @@ writes ``metrics.json`` for a saved model.
 from __future__ import annotations
 
 import hashlib
-import json
+import math
 import shutil
 import time
 from dataclasses import asdict
@@ -29,6 +29,7 @@ from hybridnav.app.build import (
 from hybridnav.app.config import check_seed, models_dir, node, output_dir, resolved_yaml
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.errors import HybridNavError
+from hybridnav.io.metrics import ReachingFigures, TrainingMetrics, TrialFigures, epsilon_key
 from hybridnav.io.models import check_name, check_name_free, keep_model
 from hybridnav.progress import progress_display
 from hybridnav.robot.spec import RobotSpec
@@ -40,8 +41,6 @@ from hybridnav.trials.engine import Testbed, TrialJob, TrialOutcome, evaluate, r
 from hybridnav.trials.protocol import ProtocolSettings
 from hybridnav.world.model import World
 
-METRICS_SCHEMA = "hybridnav.metrics"
-METRICS_VERSION = 1
 _NOT_SETTINGS = ("name", "init_seed")
 UNTRAINED_WANDER_M = 15.0
 """How far from the origin an untrained map drove in 20,000 steps (13 m, kinematic, 5 trials)."""
@@ -246,8 +245,8 @@ def _write_training(
         "trial_test_s": [o.test_s for o in outcomes],
     }
     sim = str(node(cfg, "sim")["name"])
-    write_metrics(
-        out / "metrics.json", evaluation, protocol, settings, prov, str(path), timing, sim
+    training_metrics(evaluation, protocol, settings, prov, str(path), timing, sim).write(
+        out / "metrics.json"
     )
     print(summary(evaluation, protocol, settings.mapping, sim))
     print(f"wrote {out / 'metrics.json'}")
@@ -271,26 +270,29 @@ def evaluate_model(cfg: DictConfig) -> Path:
     prov = provenance(resolved_yaml(cfg), seed)
     path = output_dir(cfg) / "metrics.json"
     sim = str(node(cfg, "sim")["name"])
-    write_metrics(path, evaluation, protocol, models.settings, prov, str(models.path), {}, sim)
+    doc = training_metrics(evaluation, protocol, models.settings, prov, str(models.path), {}, sim)
+    doc.write(path)
     print(summary(evaluation, protocol, models.settings.mapping, sim))
     return path
 
 
-def _by_epsilon(values: tuple[float, ...], epsilons: tuple[float, ...]) -> dict[str, float | None]:
-    return {f"{e:g}": (None if v != v else v) for e, v in zip(epsilons, values, strict=True)}
+def _figures(m: ReachingMetrics, epsilons: tuple[float, ...]) -> ReachingFigures:
+    def by_epsilon(values: tuple[float, ...]) -> dict[str, float | None]:
+        return {
+            epsilon_key(e): (None if math.isnan(v) else v)
+            for e, v in zip(epsilons, values, strict=True)
+        }
+
+    return ReachingFigures(
+        mean_positioning_error_m=m.mean_positioning_error_m,
+        median_positioning_error_m=m.median_positioning_error_m,
+        reach_probability=by_epsilon(m.reach_probability),
+        time_to_target_steps_per_m=by_epsilon(m.time_to_target_steps_per_m),
+        capped_fraction=m.capped_fraction,
+    )
 
 
-def _metrics_dict(m: ReachingMetrics, epsilons: tuple[float, ...]) -> dict[str, Any]:
-    return {
-        "mean_positioning_error_m": m.mean_positioning_error_m,
-        "median_positioning_error_m": m.median_positioning_error_m,
-        "reach_probability": _by_epsilon(m.reach_probability, epsilons),
-        "time_to_target_steps_per_m": _by_epsilon(m.time_to_target_steps_per_m, epsilons),
-        "capped_fraction": m.capped_fraction,
-    }
-
-
-def metrics_document(
+def training_metrics(
     evaluation: Evaluation,
     protocol: ProtocolSettings,
     settings: EkmSettings,
@@ -298,76 +300,49 @@ def metrics_document(
     model_path: str,
     timing: dict[str, Any],
     sim: str = "kinematic",
-) -> dict[str, Any]:
-    """The content of ``metrics.json`` (its layout is documented in the README).
-
-    ``sim``: the backend the tests ran on.
-    """
+) -> TrainingMetrics:
+    """The ``metrics.json`` of a §3.1 evaluation (``sim``: the backend the tests ran on)."""
     eps = protocol.epsilons_m
-    pooled = _metrics_dict(evaluation.pooled, eps)
+    pooled = _figures(evaluation.pooled, eps)
+    oracle = _figures(evaluation.oracle, eps)
     ratio = {
         key: (None if v is None or o is None else v / o)
         for (key, v), o in zip(
-            pooled["time_to_target_steps_per_m"].items(),
-            _by_epsilon(evaluation.oracle.time_to_target_steps_per_m, eps).values(),
+            pooled.time_to_target_steps_per_m.items(),
+            oracle.time_to_target_steps_per_m.values(),
             strict=True,
         )
     }
-    per_trial = []
-    for r, (m, o) in enumerate(zip(evaluation.per_trial, evaluation.oracle_per_trial, strict=True)):
-        per_trial.append(
-            {
-                "trial": r,
-                **_metrics_dict(m, eps),
-                "max_sensory_distance_m": evaluation.max_distance_m[r],
-                "oracle": _metrics_dict(o, eps),
-            }
+    per_trial = [
+        TrialFigures(r, _figures(m, eps), evaluation.max_distance_m[r], _figures(o, eps))
+        for r, (m, o) in enumerate(
+            zip(evaluation.per_trial, evaluation.oracle_per_trial, strict=True)
         )
-    return {
-        "schema": METRICS_SCHEMA,
-        "schema_version": METRICS_VERSION,
-        **provenance,
-        "model": model_path,
-        "sim": sim,
-        "mapping": settings.mapping,
-        "n_trials": len(evaluation.per_trial),
-        "n_targets": protocol.test_targets,
-        "test_targets": {
+    ]
+    return TrainingMetrics(
+        provenance=provenance,
+        model=model_path,
+        sim=sim,
+        mapping=settings.mapping,
+        n_trials=len(evaluation.per_trial),
+        n_targets=protocol.test_targets,
+        test_targets={
             "distribution": "uniform over a disc around the origin, visited in sequence from it",
             "radius_m": protocol.test_disc_radius_m,
             "mean_leg_m": evaluation.mean_leg_m,
         },
-        "stop_rule": protocol.stop_rule,
-        "stop_radius_m": protocol.stop_radius_m,
-        "test_step_cap": protocol.test_step_cap,
-        **pooled,
-        "time_to_target_ratio_to_oracle": ratio,
-        "max_sensory_distance_m": max(evaluation.max_distance_m),
-        "mean_max_sensory_distance_m": sum(evaluation.max_distance_m)
-        / len(evaluation.max_distance_m),
-        "oracle": _metrics_dict(evaluation.oracle, eps),
-        "oracle_forward_only": _metrics_dict(evaluation.oracle_forward, eps),
-        "per_trial": per_trial,
-        "timing": timing,
-    }
-
-
-def write_metrics(
-    path: Path,
-    evaluation: Evaluation,
-    protocol: ProtocolSettings,
-    settings: EkmSettings,
-    provenance: dict[str, Any],
-    model_path: str,
-    timing: dict[str, Any],
-    sim: str = "kinematic",
-) -> Path:
-    """Write ``metrics.json`` atomically."""
-    from hybridnav.io.files import atomic_write_text
-
-    doc = metrics_document(evaluation, protocol, settings, provenance, model_path, timing, sim)
-    atomic_write_text(path, json.dumps(doc, indent=2, allow_nan=False) + "\n")
-    return path
+        stop_rule=protocol.stop_rule,
+        stop_radius_m=protocol.stop_radius_m,
+        test_step_cap=protocol.test_step_cap,
+        pooled=pooled,
+        time_to_target_ratio_to_oracle=ratio,
+        max_sensory_distance_m=max(evaluation.max_distance_m),
+        mean_max_sensory_distance_m=sum(evaluation.max_distance_m) / len(evaluation.max_distance_m),
+        oracle=oracle,
+        oracle_forward_only=_figures(evaluation.oracle_forward, eps),
+        per_trial=per_trial,
+        timing=timing,
+    )
 
 
 def summary(

@@ -16,10 +16,9 @@ import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from hybridnav.errors import HybridNavError, closest
-from hybridnav.io.files import read_json_object
+from hybridnav.io.metrics import TrainingMetrics
 
 MODEL_FILE = "ekm.h5"
 METRICS_FILE = "metrics.json"
@@ -118,8 +117,8 @@ class ModelEntry:
     seed: int | None
     git_commit: str
     created_utc: str
-    metrics: dict[str, Any]
-    """From its ``metrics.json``: E, P(5 mm), T(25 mm), the backend; empty if there is none."""
+    metrics: TrainingMetrics | None
+    """Its ``metrics.json`` (E, P, T, the backend), if it has one."""
 
 
 def describe_model(name: str, path: Path) -> ModelEntry:
@@ -128,16 +127,8 @@ def describe_model(name: str, path: Path) -> ModelEntry:
 
     model = read_model(path)
     attrs = model.attrs
-    metrics: dict[str, Any] = {}
     metrics_path = path.parent / METRICS_FILE
-    if metrics_path.is_file():
-        doc = read_json_object(metrics_path)
-        metrics = {
-            "E_m": doc.get("mean_positioning_error_m"),
-            "P_5mm": (doc.get("reach_probability") or {}).get("0.005"),
-            "T_25mm": (doc.get("time_to_target_steps_per_m") or {}).get("0.025"),
-            "sim": doc.get("sim", "kinematic"),
-        }
+    metrics = TrainingMetrics.read(metrics_path) if metrics_path.is_file() else None
     seed = attrs.get("seed")
     return ModelEntry(
         name=name,

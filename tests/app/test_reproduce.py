@@ -101,14 +101,14 @@ def test_comparison_verdicts_follow_the_paper_direction() -> None:
         "indirect": {"E_mm": 2.0, "P_5mm": 0.95, "P_25mm": 1.0, "T_25mm": 9.5, "max_d_m": 0.15},
         "direct": {"E_mm": 9.0, "P_5mm": 0.8, "T_25mm": 14.0, "max_d_m": 0.1},
     }
-    rows = {(r["index"], r["mapping"]): r for r in comparison_rows(reaching)}
+    rows = {(r.index, r.mapping): r for r in comparison_rows(reaching)}
     assert len(rows) == len(PAPER_FIGURES)
-    assert rows[("E", "indirect")]["verdict"] == "as good or better"
-    assert rows[("E", "direct")]["verdict"] == "not reached"
-    assert rows[("T(25 mm)", "indirect")]["verdict"] == "not reached"
-    assert rows[("T(25 mm)", "direct")]["verdict"] == "as good or better"
-    assert rows[("largest d_i", "indirect")]["verdict"] is None
-    assert rows[("E stabilises at", "direct")]["measured"] is None
+    assert rows[("E", "indirect")].verdict == "as good or better"
+    assert rows[("E", "direct")].verdict == "not reached"
+    assert rows[("T(25 mm)", "indirect")].verdict == "not reached"
+    assert rows[("T(25 mm)", "direct")].verdict == "as good or better"
+    assert rows[("largest d_i", "indirect")].verdict is None
+    assert rows[("E stabilises at", "direct")].measured is None
 
 
 def test_settings_name_the_bad_key() -> None:

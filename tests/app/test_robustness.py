@@ -65,13 +65,13 @@ def test_summary_counts_and_means() -> None:
          "path_ratio": None, "min_clearance_m": 0.0, "time_to_goal_s": None, "replans": 3},
     ]  # fmt: skip
     (row,) = summarise(rows)
-    assert row["runs"] == 3
-    assert row["success_rate"] == pytest.approx(2 / 3)
-    assert row["mean_contacts"] == pytest.approx(1.0)
-    assert row["runs_with_contact"] == 2
-    assert row["mean_path_ratio"] == pytest.approx(1.2)
-    assert row["mean_time_to_goal_s"] == pytest.approx(25.0)
-    assert row["outcomes"] == {"reached": 2, "timeout": 1}
+    assert row.runs == 3
+    assert row.success_rate == pytest.approx(2 / 3)
+    assert row.mean_contacts == pytest.approx(1.0)
+    assert row.runs_with_contact == 2
+    assert row.mean_path_ratio == pytest.approx(1.2)
+    assert row.mean_time_to_goal_s == pytest.approx(25.0)
+    assert row.outcomes == {"reached": 2, "timeout": 1}
     assert "67 % (timeout 1)" in markdown_table([row])
 
 

@@ -21,6 +21,7 @@ from hybridnav.app.sweeps import (
     worker_count,
 )
 from hybridnav.errors import HybridNavError
+from hybridnav.io.metrics import JobStatus
 
 RUN = ("run", "-m", "world=three_rooms", "reacher=classic", "debug=smoke")
 
@@ -88,8 +89,7 @@ def test_progress_prints_a_line_per_finished_job(tmp_path: Path, capsys, monkeyp
     monkeypatch.setenv("CI", "1")
     for num, status, error in ((0, "completed", ""), (1, "failed", "horizon_ms: bad")):
         (tmp_path / str(num)).mkdir()
-        doc = {"status": status, "error": error, "job_num": num}
-        (tmp_path / str(num) / STATUS_FILE).write_text(json.dumps(doc))
+        JobStatus(status, 0, error, num, "").write(tmp_path / str(num) / STATUS_FILE)
     with sweeps._Progress(tmp_path, [0, 1], lambda: 2) as progress:
         pass
     progress.announce(JobResult(1, "again", ok=False))  # a job is announced once

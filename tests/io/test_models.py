@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+from doc_helpers import figures, training_metrics
 
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.errors import HybridNavError
@@ -26,13 +26,7 @@ def _run_dir(tmp_path: Path, e_m: float = 0.0012) -> Path:
     model = EkmModel.initial(EkmSettings(), np.random.default_rng(0))
     prov = {"seed": 7, "git_commit": "abc123def456", "created_utc": "2026-12-13T00:00:00Z"}
     write_model(run / "ekm.h5", [model], prov, training_steps=300)
-    metrics = {
-        "mean_positioning_error_m": e_m,
-        "reach_probability": {"0.005": 0.98},
-        "time_to_target_steps_per_m": {"0.025": 10.5},
-        "sim": "kinematic",
-    }
-    (run / "metrics.json").write_text(json.dumps(metrics))
+    training_metrics(figures(e_m, {"0.005": 0.98}, {"0.025": 10.5})).write(run / "metrics.json")
     return run
 
 
@@ -52,7 +46,9 @@ def test_a_kept_model_resolves_by_name_and_lists_its_figures(tmp_path: Path) -> 
     )
     assert entry.seed == 7
     assert entry.git_commit == "abc123def456"
-    assert entry.metrics == {"E_m": 0.0012, "P_5mm": 0.98, "T_25mm": 10.5, "sim": "kinematic"}
+    assert entry.metrics is not None
+    assert (entry.metrics.E_mm, entry.metrics.P_5mm, entry.metrics.T_25mm) == (1.2, 0.98, 10.5)
+    assert entry.metrics.sim == "kinematic"
     assert not [p for p in models.iterdir() if p.name.startswith(".")]  # no staging left
 
 

@@ -4,43 +4,55 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import statistics
 from pathlib import Path
 
 import pytest
 import yaml
 from cli_helpers import hnav
+from doc_helpers import PROVENANCE, figures, training_metrics
 
-from hybridnav.app.report import collect, jobs_csv, markdown, write_report
+from hybridnav.app.sweep_report import collect, jobs_csv, markdown, write_report
 from hybridnav.errors import HybridNavError
+from hybridnav.io.metrics import (
+    JobStatus,
+    RunDocument,
+    TrainingMetrics,
+)
+from hybridnav.runtime.metrics import RunMetrics
 
 # (gamma_d, seed) -> E [m]; job 5 (gamma_d 1500, seed 2) fails
 E_M = {(500, 0): 0.004, (500, 1): 0.006, (500, 2): 0.011, (1500, 0): 0.002, (1500, 1): 0.003}
 
 
 def _job(
-    sweep: Path, num: int, overrides: list[str], task: str, metrics: dict | None, error: str = ""
+    sweep: Path,
+    num: int,
+    overrides: list[str],
+    task: str,
+    metrics: TrainingMetrics | RunDocument | None,
+    error: str = "",
 ) -> Path:
     job = sweep / str(num)
     (job / ".hydra").mkdir(parents=True)
     (job / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(overrides))
     (job / ".hydra" / "config.yaml").write_text(yaml.safe_dump({"task_name": task, "seed": 0}))
     if metrics is not None:
-        (job / "metrics.json").write_text(json.dumps(metrics))
-    status = {"status": "failed" if error else "completed", "error": error, "job_num": num}
-    (job / "job_status.json").write_text(json.dumps(status))
+        metrics.write(job / "metrics.json")
+    JobStatus("failed" if error else "completed", 2 if error else 0, error, num, "").write(
+        job / "job_status.json"
+    )
     return job
 
 
-def _ekm_metrics(e_m: float) -> dict:
-    return {
-        "schema": "hybridnav.metrics",
-        "mean_positioning_error_m": e_m,
-        "reach_probability": {"0.001": 0.1, "0.005": 1.0 - 10 * e_m, "0.025": 1.0},
-        "time_to_target_steps_per_m": {"0.005": 1000 * e_m, "0.025": 7.5},
-        "max_sensory_distance_m": 0.14,
-    }
+def _ekm_metrics(e_m: float) -> TrainingMetrics:
+    return training_metrics(
+        figures(
+            e_m,
+            {"0.001": 0.1, "0.005": 1.0 - 10 * e_m, "0.025": 1.0},
+            {"0.001": None, "0.005": 1000 * e_m, "0.025": 7.5},
+        )
+    )
 
 
 @pytest.fixture
@@ -141,18 +153,27 @@ def test_a_run_sweep_reports_outcomes_and_a_word_parameter(tmp_path: Path) -> No
             ("ekm", 0, "reached", 30.0),
         ]
     ):
-        metrics = {
-            "schema": "hybridnav.run_metrics",
-            "outcome": outcome,
-            "duration_s": duration,
-            "time_to_goal_s": duration if outcome == "reached" else None,
-            "path_length_m": 2.0,
-            "path_ratio": 1.2 if outcome == "reached" else None,
-            "contacts": num,
-            "min_clearance_m": 0.004,
-            "replans": 0,
-        }
-        _job(sweep, num, [f"reacher={reacher}", f"seed={seed}"], "run", metrics)
+        metrics = RunMetrics(
+            outcome=outcome,
+            time_to_goal_s=duration if outcome == "reached" else None,
+            duration_s=duration,
+            path_length_m=2.0,
+            shortest_path_m=1.6,
+            path_ratio=1.2 if outcome == "reached" else None,
+            min_clearance_m=0.004,
+            contacts=num,
+            replans=0,
+            plan_changes=0,
+            checkpoints_reached=3,
+            checkpoints_planned=3,
+        )
+        _job(
+            sweep,
+            num,
+            [f"reacher={reacher}", f"seed={seed}"],
+            "run",
+            RunDocument(metrics, PROVENANCE),
+        )
     report, written = write_report(sweep, metric="reached")
     classic = next(g for g in report.groups if g.params == {"reacher": "classic"})
     assert classic.mean["reached"] == pytest.approx(0.5)

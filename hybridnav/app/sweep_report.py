@@ -13,10 +13,9 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 import re
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -24,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from hybridnav.errors import HybridNavError, closest
+from hybridnav.io.metrics import JobStatus, RunDocument, TrainingMetrics
 
 if TYPE_CHECKING:
     from hybridnav.plots.sweep import Series
@@ -34,50 +34,51 @@ REPORT_STEM = "sweep_report"
 
 @dataclass(frozen=True, slots=True)
 class Metric:
-    """A column of the report: a number (or a word) read from one ``metrics.json``."""
+    """A column of the report: a number (or a word) read from one job's metrics document."""
 
     name: str  # what --metric takes
     label: str  # the column heading and the plot's axis label
     digits: int  # decimals in the Markdown tables
-    read: Callable[[dict[str, Any]], float | str | None]
+    read: Callable[[Any], float | str | None]
 
 
-def _at(doc: dict[str, Any], key: str, epsilon_m: float) -> float | None:
-    value = (doc.get(key) or {}).get(f"{epsilon_m:g}")
-    return None if value is None else float(value)
+def _times(factor: float, value: float | None) -> float | None:
+    return None if value is None else float(value) * factor
 
 
-def _scaled(key: str, factor: float) -> Callable[[dict[str, Any]], float | None]:
-    def read(doc: dict[str, Any]) -> float | None:
-        value = doc.get(key)
-        return None if value is None else float(value) * factor
-
-    return read
-
-
-# train and eval write the same metrics.json (schema hybridnav.metrics); §3.1's figures
+# train and eval write the same document (hybridnav.metrics): §3.1's figures
 EKM_METRICS = (
-    Metric("E_mm", "E (mm)", 2, _scaled("mean_positioning_error_m", 1000.0)),
-    Metric("P_5mm", "P(5 mm)", 3, lambda d: _at(d, "reach_probability", 0.005)),
-    Metric("T_5mm", "T(5 mm) (steps/m)", 2, lambda d: _at(d, "time_to_target_steps_per_m", 0.005)),
-    Metric(
-        "T_25mm", "T(25 mm) (steps/m)", 2, lambda d: _at(d, "time_to_target_steps_per_m", 0.025)
-    ),
-    Metric("max_d_m", "max d_i (m)", 3, _scaled("max_sensory_distance_m", 1.0)),
+    Metric("E_mm", "E (mm)", 2, lambda d: d.E_mm),
+    Metric("P_5mm", "P(5 mm)", 3, lambda d: d.P_5mm),
+    Metric("T_5mm", "T(5 mm) (steps/m)", 2, lambda d: d.T_5mm),
+    Metric("T_25mm", "T(25 mm) (steps/m)", 2, lambda d: d.T_25mm),
+    Metric("max_d_m", "max d_i (m)", 3, lambda d: float(d.max_sensory_distance_m)),
 )
-# hnav run (schema hybridnav.run_metrics); `reached` is 1 or 0, so its mean is a success rate
+# hnav run (hybridnav.run_metrics); `reached` is 1 or 0, so its mean is a success rate
 RUN_METRICS = (
-    Metric("outcome", "outcome", 0, lambda d: d.get("outcome")),
-    Metric("reached", "reached", 2, lambda d: float(d.get("outcome") == "reached")),
-    Metric("duration_s", "duration (s)", 2, _scaled("duration_s", 1.0)),
-    Metric("time_to_goal_s", "time to goal (s)", 2, _scaled("time_to_goal_s", 1.0)),
-    Metric("path_length_m", "path (m)", 3, _scaled("path_length_m", 1.0)),
-    Metric("path_ratio", "path ratio", 2, _scaled("path_ratio", 1.0)),
-    Metric("contacts", "contacts", 1, _scaled("contacts", 1.0)),
-    Metric("min_clearance_mm", "min clearance (mm)", 1, _scaled("min_clearance_m", 1000.0)),
-    Metric("replans", "replans", 1, _scaled("replans", 1.0)),
+    Metric("outcome", "outcome", 0, lambda d: d.metrics.outcome),
+    Metric("reached", "reached", 2, lambda d: float(d.metrics.reached)),
+    Metric("duration_s", "duration (s)", 2, lambda d: float(d.metrics.duration_s)),
+    Metric(
+        "time_to_goal_s", "time to goal (s)", 2, lambda d: _times(1.0, d.metrics.time_to_goal_s)
+    ),
+    Metric("path_length_m", "path (m)", 3, lambda d: float(d.metrics.path_length_m)),
+    Metric("path_ratio", "path ratio", 2, lambda d: _times(1.0, d.metrics.path_ratio)),
+    Metric("contacts", "contacts", 1, lambda d: float(d.metrics.contacts)),
+    Metric(
+        "min_clearance_mm",
+        "min clearance (mm)",
+        1,
+        lambda d: _times(1000.0, d.metrics.min_clearance_m),
+    ),
+    Metric("replans", "replans", 1, lambda d: float(d.metrics.replans)),
 )
 METRICS = {"train": EKM_METRICS, "eval": EKM_METRICS, "run": RUN_METRICS}
+DOCUMENTS: dict[str, Callable[[Path], Any]] = {
+    "train": TrainingMetrics.read,
+    "eval": TrainingMetrics.read,
+    "run": RunDocument.read,
+}
 DEFAULT_METRIC = {"train": "E_mm", "eval": "E_mm", "run": "duration_s"}
 
 
@@ -207,23 +208,19 @@ def _job_error(job: Path) -> str:
     status_path = job / "job_status.json"
     if status_path.is_file():
         try:
-            status = json.loads(status_path.read_text())
-        except (OSError, ValueError) as err:
-            return f"unreadable {status_path.name} ({err})"
-        if status.get("status") != "completed":
-            return str(status.get("error") or status.get("status") or "failed")
+            status = JobStatus.read(status_path)
+        except HybridNavError as err:
+            return f"unreadable {status_path.name} ({' '.join(str(err).split())})"
+        if not status.completed:
+            return status.error or status.status or "failed"
     if not (job / "metrics.json").is_file():
         return "no metrics.json (still running, or killed)"
     return ""
 
 
-def _read_metrics(job: Path, metrics: Sequence[Metric]) -> dict[str, float | str | None]:
-    path = job / "metrics.json"
-    try:
-        doc = json.loads(path.read_text())
-    except (OSError, ValueError) as err:
-        raise HybridNavError(f"{path}: cannot read the job's metrics ({err})") from err
-    return {m.name: m.read(doc) for m in metrics}
+def _read_metrics(job: Path, task: str) -> dict[str, float | str | None]:
+    doc = DOCUMENTS[task](job / "metrics.json")
+    return {m.name: m.read(doc) for m in METRICS[task]}
 
 
 def _stats(values: list[float]) -> tuple[float | None, float | None]:
@@ -279,7 +276,7 @@ def collect(sweep_dir: str | Path) -> SweepReport:
     rows = []
     for job, p in zip(jobs, params, strict=True):
         error = _job_error(job)
-        values = {} if error else _read_metrics(job, metrics)
+        values = {} if error else _read_metrics(job, task)
         rows.append(JobRow(str(job.relative_to(sweep_dir)), p, values, error))
     report = SweepReport(sweep_dir, task, swept, fixed, metrics, rows)
     report.groups.extend(_groups(rows, report.group_params, report.numeric_metrics))
