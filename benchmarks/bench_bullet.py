@@ -1,14 +1,16 @@
 """The pybullet backend's cost and its parity with the kinematic one, as JSON lines.
 
 One object per line (``name``, ``value``, ``unit`` and details); every speed is the median
-of ``--repeats`` timed repeats after one untimed warm-up, on one core, process start-up and
-scene building excluded:
+of ``--repeats`` timed repeats after one untimed warm-up, on one core, process start-up
+excluded:
 
 * ``control_loop.<sim>.<reacher>``: the paper's control loop (a target-reaching command
   every 1024 ms, IR read and obstacle avoidance every 128 ms) as ``hnav run
   experiment=plain_three_rooms`` runs it (noise on), in simulated seconds per wall second,
-  for ``sim=pybullet``, ``sim=pybullet_fast`` and the kinematic backend for reference; the
-  classic reacher always, the EKM with ``--model``;
+  with the backend's ``reset`` (for pybullet: a new scene, bodies and all) on the clock, as
+  every run pays it; ``scene_ms`` beside it is that reset alone and ``without_reset`` the
+  rate without it; for ``sim=pybullet``, ``sim=pybullet_fast`` and the kinematic backend for
+  reference; the classic reacher always, the EKM with ``--model``;
 * ``raw_advance.<sim>``: a bare loop of ``sim.advance(128, command)``, the command changing
   every 8 calls, in open_field;
 * ``ekm_training.<sim>.*``: EKM training on a pybullet preset as ``hnav train sim=<sim>``
@@ -26,17 +28,18 @@ scene building excluded:
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import parity
+from common import Report, add_out_option
 
 from hybridnav.app.config import node
-from hybridnav.app.robustness import RobustnessJob, run_one, scenario_configs
+from hybridnav.app.robustness import scenario_configs
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import WheelSpeeds
@@ -52,26 +55,54 @@ SCENARIO = "plain_three_rooms"
 TRIAL_STEPS = 100_000
 
 
+REPORT = Report(None)
+
+
 def emit(name: str, value: float, unit: str, **extra: object) -> None:
-    print(json.dumps({"name": name, "value": round(value, 3), "unit": unit, **extra}), flush=True)
+    REPORT.emit(name, value, unit, **extra)
 
 
 def control_loop(sim: str, model: str | None, repeats: int) -> None:
-    """``hnav run experiment=plain_three_rooms sim=<sim>``, timed around ``Runtime.run``."""
+    """``hnav run experiment=plain_three_rooms sim=<sim>``: the run with its reset, and apart."""
+    from omegaconf import OmegaConf
+
+    from hybridnav.app.build import build_experiment
+    from hybridnav.app.config import seed_generators
+
     reacher = "ekm" if model else "classic"
     overrides = [f"sim={sim}", f"model={model}" if model else "reacher=classic"]
     config = scenario_configs([SCENARIO], overrides)[SCENARIO]
-    run_one(RobustnessJob(SCENARIO, config, 0, "nominal"))  # compile / load caches
-    rows = [run_one(RobustnessJob(SCENARIO, config, s, "nominal")) for s in range(repeats)]
+    exp = build_experiment(OmegaConf.create(config))
+    rows = []
+    try:
+        for seed in range(repeats + 1):  # the first is the warm-up (caches, compiled code)
+            (rng,) = seed_generators(seed, 1)
+            t0 = time.perf_counter()
+            run = exp.runtime.start(exp.world, rng)  # resets the backend: the scene
+            t1 = time.perf_counter()
+            run.advance_to(int(config["horizon_ms"]))
+            t2 = time.perf_counter()
+            if seed:
+                rows.append((run.result(), t1 - t0, t2 - t0))
+    finally:
+        exp.runtime.sim.close()
     outcomes: dict[str, int] = {}
-    for r in rows:
-        outcomes[r["outcome"]] = outcomes.get(r["outcome"], 0) + 1
+    for result, _, _ in rows:
+        outcomes[result.outcome] = outcomes.get(result.outcome, 0) + 1
+    simulated_s = [r.duration_ms / 1000 for r, _, _ in rows]
     emit(
         f"control_loop.{sim}.{reacher}",
-        statistics.median(r["realtime_factor"] for r in rows),
+        statistics.median(s / wall for s, (_, _, wall) in zip(simulated_s, rows, strict=True)),
         "x real time",
-        median_simulated_s=statistics.median(r["duration_s"] for r in rows),
-        median_wall_s=round(statistics.median(r["wall_s"] for r in rows), 4),
+        without_reset=round(
+            statistics.median(
+                s / (wall - scene) for s, (_, scene, wall) in zip(simulated_s, rows, strict=True)
+            ),
+            1,
+        ),
+        scene_ms=round(1000 * statistics.median(scene for _, scene, _ in rows), 2),
+        median_simulated_s=statistics.median(simulated_s),
+        median_wall_s=round(statistics.median(wall for _, _, wall in rows), 4),
         outcomes=outcomes,
         repeats=repeats,
     )
@@ -216,7 +247,9 @@ def main() -> None:
     parser.add_argument("--parity", action="store_true", help="also print the parity rows")
     parser.add_argument("--quick", action="store_true", help="one repeat, short loops")
     parser.add_argument("--train-steps", type=int, help="training steps timed on pybullet (2000)")
+    add_out_option(parser)
     args = parser.parse_args()
+    REPORT.out = Path(args.out) if args.out else None
     repeats = 1 if args.quick else args.repeats
     train_steps = args.train_steps or (200 if args.quick else 2000)
     for sim in SIMS:
@@ -231,6 +264,7 @@ def main() -> None:
     compiled_training(10_000 if args.quick else TRIAL_STEPS)
     if args.parity:
         parity_rows(args.model)
+    REPORT.close()
 
 
 if __name__ == "__main__":

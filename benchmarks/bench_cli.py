@@ -7,11 +7,13 @@ Prints one JSON object per line: the median wall time of 15 runs of each command
 
 from __future__ import annotations
 
-import json
+import argparse
 import statistics
 import subprocess
 import sys
 import time
+
+from common import Report, add_out_option
 
 
 def median_seconds(args: list[str], repeats: int = 15) -> float:
@@ -24,14 +26,17 @@ def median_seconds(args: list[str], repeats: int = 15) -> float:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_out_option(parser)
+    report = Report(parser.parse_args().out)
     python = sys.executable
     for name, args in (
         ("cli.python_startup", [python, "-c", "pass"]),
         ("cli.hnav_help", [python, "-m", "hybridnav", "--help"]),
         ("cli.hnav_worlds_help", [python, "-m", "hybridnav", "worlds", "--help"]),
     ):
-        value = median_seconds(args)
-        print(json.dumps({"name": name, "value": round(value, 3), "unit": "s"}), flush=True)
+        report.emit(name, median_seconds(args), "s")
+    report.close()
 
 
 if __name__ == "__main__":

@@ -3,23 +3,29 @@
 * one 100,000-step training trial on one core (compiled loop, caches warm), indirect and
   direct mapping, without and with its 11 tests;
 * the same training driven through the runtime (the Python reference), per step;
-* numba compile time on a cold cache (a fresh ``NUMBA_CACHE_DIR``), in a subprocess;
+* ``ekm.first_calls.cold_cache`` / ``.warm_cache``: the first call of every compiled trial
+  kernel (a 2-step trial, its test, both oracles' tests) in a fresh process, with an empty
+  numba cache (the kernels compile) and with the cache as it is (they load); interpreter
+  start-up and imports are off the clock;
 * the whole protocol, 5 trials x 2 mappings x 100,000 steps with every test and the
-  final evaluation against the oracles, on every core: cold (compile included, in a
-  subprocess with an empty cache) and warm.
+  final evaluation against the oracles, on every core: ``whole_protocol.fresh_process_cold_cache``
+  is the wall time of a new interpreter with an empty cache, start-up, imports and compiling
+  included (what a first ``hnav train`` pays); ``whole_protocol_warm`` runs in this process.
 
-    python benchmarks/bench_ekm.py [--steps 100000] [--skip-cold]
+    python benchmarks/bench_ekm.py [--steps 100000] [--skip-cold] [--out FILE]
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
+
+from common import Report, add_out_option
 
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.robot.spec import RobotSpec
@@ -32,9 +38,11 @@ from hybridnav.trials.protocol import ProtocolSettings, TrialStreams, training_t
 from hybridnav.trials.state import start_trial
 from hybridnav.world.files import load_world, resolve_world
 
+REPORT = Report(None)
+
 
 def emit(name: str, value: float, unit: str, **extra: object) -> None:
-    print(json.dumps({"name": name, "value": round(value, 3), "unit": unit, **extra}), flush=True)
+    REPORT.emit(name, value, unit, **extra)
 
 
 def arena() -> Arena:
@@ -99,16 +107,19 @@ def whole_protocol(steps: int) -> float:
     return time.perf_counter() - start
 
 
-def in_fresh_cache(code: str) -> float:
-    """Wall time of ``code`` in a new interpreter with an empty numba cache."""
+def in_fresh_process(code: str, cold: bool) -> tuple[float, str]:
+    """Wall time of ``code`` in a new interpreter (an empty numba cache if ``cold``) and the
+    last line it printed."""
     with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache) if cold else dict(os.environ)
         start = time.perf_counter()
-        subprocess.run([sys.executable, "-c", code], check=True, env=env, stdout=subprocess.DEVNULL)
-        return time.perf_counter() - start
+        done = subprocess.run(
+            [sys.executable, "-c", code], check=True, env=env, capture_output=True, text=True
+        )
+        return time.perf_counter() - start, (done.stdout.strip().splitlines() or [""])[-1]
 
 
-COMPILE_ONLY = """
+FIRST_CALLS = """
 from hybridnav.control.ekm import EkmSettings
 from hybridnav.trials.arena import Arena
 from hybridnav.trials.compiled import CompiledKinematic
@@ -116,9 +127,13 @@ from hybridnav.trials.engine import TrialJob, run_trial
 from hybridnav.trials.protocol import ProtocolSettings
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.world.files import load_world, resolve_world
+import time
+import hybridnav.trials._kernel  # numba, and the kernels' definitions (compiled when called)
 arena = Arena.of(RobotSpec(), load_world(resolve_world("open_field")), 8, "slide", 1024, 128)
 protocol = ProtocolSettings(n_trials=1, train_steps=2, test_targets=1, test_step_cap=1)
+start = time.perf_counter()
 run_trial(TrialJob(CompiledKinematic(arena), EkmSettings(), protocol, 0, 0, final_evaluation=True))
+print(time.perf_counter() - start)
 """
 
 
@@ -126,19 +141,25 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=100_000)
     parser.add_argument("--skip-cold", action="store_true", help="skip the cold-cache runs")
+    add_out_option(parser)
     args = parser.parse_args()
+    REPORT.out = Path(args.out) if args.out else None
     for mapping in ("indirect", "direct"):
         single_trial(mapping, args.steps)
     runtime_training(3000)
+    in_fresh_process(FIRST_CALLS, cold=False)  # fill the cache, if it is empty
+    emit("ekm.first_calls.warm_cache", float(in_fresh_process(FIRST_CALLS, cold=False)[1]), "s")
     if not args.skip_cold:
-        emit("numba_compile_cold_cache", in_fresh_cache(COMPILE_ONLY), "s")
+        emit("ekm.first_calls.cold_cache", float(in_fresh_process(FIRST_CALLS, cold=True)[1]), "s")
         here = os.path.dirname(os.path.abspath(__file__))
         code = (
             f"import sys; sys.path.insert(0, {here!r}); import bench_ekm; "
             f"bench_ekm.whole_protocol({args.steps})"
         )
-        emit("whole_protocol_cold", in_fresh_cache(code), "s", cores=os.cpu_count())
+        wall, _ = in_fresh_process(code, cold=True)
+        emit("whole_protocol.fresh_process_cold_cache", wall, "s", cores=os.cpu_count())
     emit("whole_protocol_warm", whole_protocol(args.steps), "s", cores=os.cpu_count())
+    REPORT.close()
 
 
 if __name__ == "__main__":

@@ -1,18 +1,31 @@
 """Kinematic backend throughput on three_rooms: simulated seconds per wall second, one core.
 
 The paper's loop: IR read every 128 ms (every ``advance`` returns them), a new wheel command
-every 1024 ms, collision checks every substep.  Prints one JSON object per line.
+every 1024 ms, collision checks every substep.  Prints one JSON object per line:
 
-    python benchmarks/bench_kinematic.py [--seconds 2000]
+* ``kinematic.numba_import``: importing the compiled kernel's module (numba itself; numba
+  compiles nothing until a kernel is first called);
+* ``kinematic.first_step.warm_cache`` / ``.cold_cache``: the first ``reset`` and ``advance`` of
+  a backend in a fresh process, with numba's cache as it is (the kernels load from it) and
+  with an empty one (they compile); interpreter start-up and imports are off the clock;
+* ``kinematic.<world>.<engine>``: a bare ``advance(128)`` loop, the command changing every
+  1024 ms; ``runtime.three_rooms.classic_reacher``: the whole runtime to the goal.
+
+    python benchmarks/bench_kinematic.py [--seconds 2000] [--out results/benchmarks/bench_kinematic.jsonl]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
+from common import Report, add_out_option
 
 from hybridnav.control.avoid import NoAvoider
 from hybridnav.control.classic import ClassicReacher
@@ -24,9 +37,33 @@ from hybridnav.signals import WheelSpeeds
 from hybridnav.sim.kinematic import KinematicBackend
 from hybridnav.world.files import load_world, resolve_world
 
+FIRST_STEP = """
+import json, time
+t0 = time.perf_counter()
+from hybridnav.sim import kernel  # numba, and the kernels' definitions (compiled when called)
+t1 = time.perf_counter()
+import numpy as np
+from hybridnav.robot.spec import RobotSpec
+from hybridnav.signals import WheelSpeeds
+from hybridnav.sim.kinematic import KinematicBackend
+from hybridnav.world.files import load_world, resolve_world
+world = load_world(resolve_world("three_rooms"))
+sim = KinematicBackend()
+t2 = time.perf_counter()
+sim.reset(world, RobotSpec(), world.start, np.random.default_rng(0))  # the IR kernel
+sim.advance(128, WheelSpeeds(0.1, 0.1))  # the step kernel
+print(json.dumps({"import_s": t1 - t0, "first_step_s": time.perf_counter() - t2}))
+"""
 
-def emit(name: str, value: float, unit: str) -> None:
-    print(json.dumps({"name": name, "value": round(value, 3), "unit": unit}), flush=True)
+
+def first_step(cold: bool) -> dict[str, float]:
+    """:data:`FIRST_STEP` in a fresh interpreter, with an empty numba cache if ``cold``."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache) if cold else dict(os.environ)
+        done = subprocess.run(
+            [sys.executable, "-c", FIRST_STEP], env=env, check=True, capture_output=True, text=True
+        )
+    return json.loads(done.stdout.splitlines()[-1])  # type: ignore[no-any-return]
 
 
 def backend_loop(engine: str, world_name: str, sim_seconds: float) -> float:
@@ -67,13 +104,17 @@ def runtime_loop(world_name: str, runs: int) -> float:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=2000.0, help="simulated seconds")
+    add_out_option(parser)
     args = parser.parse_args()
-    t0 = time.perf_counter()
-    from hybridnav.sim import kernel  # noqa: F401  (numba import and cache load)
-
-    emit("kinematic.import_and_cache_load", time.perf_counter() - t0, "s")
+    report = Report(args.out)
+    emit = report.emit
+    first_step(cold=False)  # fill the cache, if this checkout has never run the kernels
+    warm = first_step(cold=False)
+    emit("kinematic.numba_import", warm["import_s"], "s")
+    emit("kinematic.first_step.warm_cache", warm["first_step_s"], "s")
+    emit("kinematic.first_step.cold_cache", first_step(cold=True)["first_step_s"], "s")
     for engine, world, seconds in (
         ("numba", "three_rooms", args.seconds),
         ("numba", "three_rooms_moving_obstacle", args.seconds),
@@ -81,6 +122,7 @@ def main() -> None:
     ):
         emit(f"kinematic.{world}.{engine}", backend_loop(engine, world, seconds), "x real time")
     emit("runtime.three_rooms.classic_reacher", runtime_loop("three_rooms", 50), "x real time")
+    report.close()
 
 
 if __name__ == "__main__":

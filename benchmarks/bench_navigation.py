@@ -10,9 +10,10 @@ Prints one JSON object per line.
 from __future__ import annotations
 
 import argparse
-import json
+from pathlib import Path
 
 import numpy as np
+from common import Report, add_out_option
 
 from hybridnav.app.robustness import RobustnessJob, run_one, scenario_configs
 
@@ -24,16 +25,20 @@ SCENARIOS = (
 )
 
 
+REPORT = Report(None)
+
+
 def emit(name: str, value: float, unit: str, **extra: object) -> None:
-    row = {"name": name, "value": round(value, 3), "unit": unit, **extra}
-    print(json.dumps(row), flush=True)
+    REPORT.emit(name, value, unit, **extra)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--model", help="a trained ekm.h5; default: the classic reacher")
     parser.add_argument("--seeds", type=int, default=10)
+    add_out_option(parser)
     args = parser.parse_args()
+    REPORT.out = Path(args.out) if args.out else None
     overrides = [f"model={args.model}"] if args.model else ["reacher=classic"]
     configs = scenario_configs(SCENARIOS, overrides)
     reacher = "ekm" if args.model else "classic"
@@ -53,6 +58,7 @@ def main() -> None:
             runs=len(rows),
         )
     emit(f"navigation.all.{reacher}", total_sim / total_wall, "x real time")
+    REPORT.close()
 
 
 if __name__ == "__main__":

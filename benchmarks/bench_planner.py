@@ -11,10 +11,12 @@ line: median and min over the repeats [ms].
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import time
 from collections.abc import Callable
+from pathlib import Path
+
+from common import Report, add_out_option
 
 from hybridnav.plan import cells, grid, workspace
 from hybridnav.plan.cells import CellsPlanner
@@ -23,20 +25,20 @@ from hybridnav.protocols import Planner
 from hybridnav.world.files import load_world, resolve_world
 from hybridnav.world.model import World, WorldChange
 
+REPORT = Report(None)
+
 
 def emit(name: str, timings_s: list[float]) -> None:
     ms = [t * 1000.0 for t in timings_s]
-    print(
-        json.dumps(
-            {
-                "name": name,
-                "median": round(statistics.median(ms), 4),
-                "min": round(min(ms), 4),
-                "unit": "ms",
-                "repeats": len(ms),
-            }
-        ),
-        flush=True,
+    REPORT.row(
+        {
+            "name": name,
+            "value": round(statistics.median(ms), 4),
+            "unit": "ms",
+            "median": round(statistics.median(ms), 4),
+            "min": round(min(ms), 4),
+            "repeats": len(ms),
+        }
     )
 
 
@@ -63,7 +65,8 @@ def bench(label: str, planner: Planner, world: World, repeats: int) -> None:
     def plan() -> object:
         return planner.plan(world.known(), world.start, world.goal_m)
 
-    plan()  # first-call costs (numba cache load, shapely warm-up) stay off the clock
+    # the first call pays numba's cache load (or compile) and shapely's warm-up, once a process
+    emit(f"planner.{label}.first_call", timings(plan, 1, cold=True))
     emit(f"planner.{label}.cold", timings(plan, repeats, cold=True))
     plan()
     emit(f"planner.{label}.warm", timings(plan, repeats, cold=False))
@@ -72,12 +75,14 @@ def bench(label: str, planner: Planner, world: World, repeats: int) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--repeats", type=int, default=200, help="timed calls per figure")
+    add_out_option(parser)
     args = parser.parse_args()
+    REPORT.out = Path(args.out) if args.out else None
     rooms = load_world(resolve_world("three_rooms"))
     closed = rooms.apply(WorldChange(0, "close", "lower"))
     t0 = time.perf_counter()
-    grid._compiled()  # numba import and cache load (or compile, in a fresh checkout)
-    emit("planner.grid.numba_load", [time.perf_counter() - t0])
+    grid._compiled()  # numba's import; numba compiles (or loads its cache) at the first plan
+    emit("planner.grid.numba_import", [time.perf_counter() - t0])
     for label, planner in (("cells", CellsPlanner()), ("grid_1cm", GridPlanner())):
         bench(f"{label}.three_rooms", planner, rooms, args.repeats)
         bench(f"{label}.three_rooms_lower_closed", planner, closed, args.repeats)
@@ -88,6 +93,7 @@ def main() -> None:
 
     metric()
     emit("shortest_path_length.three_rooms_u_trap.5mm.cold", timings(metric, 20, cold=True))
+    REPORT.close()
 
 
 if __name__ == "__main__":

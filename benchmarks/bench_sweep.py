@@ -18,7 +18,6 @@ Every job's exit status is checked; the sweep folders go to a temporary folder a
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import sys
@@ -26,9 +25,13 @@ import tempfile
 import time
 from pathlib import Path
 
+from common import Report, add_out_option
+
+REPORT = Report(None)
+
 
 def emit(name: str, value: float, unit: str, **extra: object) -> None:
-    print(json.dumps({"name": name, "value": round(value, 3), "unit": unit, **extra}), flush=True)
+    REPORT.emit(name, value, unit, **extra)
 
 
 def sweep(where: Path, name: str, args: argparse.Namespace, *extra: str) -> float:
@@ -63,7 +66,9 @@ def main() -> None:
     parser.add_argument("--train-steps", type=int, default=200_000)
     parser.add_argument("--trials", type=int, default=2)
     parser.add_argument("--oversubscribed", action="store_true")
+    add_out_option(parser)
     args = parser.parse_args()
+    REPORT.out = Path(args.out) if args.out else None
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     common = {"jobs": 4, "trials": args.trials, "train_steps": args.train_steps, "cores": cores}
     with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
@@ -82,6 +87,7 @@ def main() -> None:
             )
             emit("sweep_wall.oversubscribed", forced, "s", workers_per_job=cores, **common)
     emit("sweep_speedup", serial / parallel, "x", **common)
+    REPORT.close()
 
 
 if __name__ == "__main__":

@@ -13,11 +13,12 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
-import json
 import math
 import time
 from dataclasses import replace
 from typing import Any
+
+from common import Report, add_out_option
 
 from hybridnav.control.ekm import EkmSettings
 from hybridnav.robot.spec import RobotSpec
@@ -99,14 +100,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=100_000)
     parser.add_argument("--only", nargs="*", default=None, help="variants whose name contains any")
+    add_out_option(parser)
     args = parser.parse_args()
+    report = Report(args.out)
     rows = []
     for name, ekm, protocol in VARIANTS:
         if args.only and not any(o in name for o in args.only):
             continue
         row = measure(name, ekm, protocol, args.steps)
         rows.append(row)
-        print(json.dumps(row), flush=True)
+        report.row({"name": f"departure.{name}", "value": row["E_mm"], "unit": "mm", **row})
     print(
         "\n| variant | E [mm] | median E | P(5 mm) | P(25 mm) | T(25 mm) [steps/m] | ÷ oracle | capped | max d_i [m] |"
     )
@@ -126,6 +129,7 @@ def main() -> None:
             )
         ]
         print(f"| {r['variant']} | " + " | ".join("—" if c is None else f"{c:g}" for c in cells) + " |")  # fmt: skip
+    report.close()
 
 
 if __name__ == "__main__":

@@ -273,8 +273,8 @@ _HERE = Path(__file__).resolve()
 def _compiled() -> tuple[Callable[..., Any], ...]:
     """numba builds of :func:`astar_parents`, :func:`trace_path` and :func:`greedy_sight`.
 
-    The first call in a fresh checkout compiles (a few seconds); later ones load numba's
-    on-disk cache.
+    Lazy, as numba is: each compiles at its first call in a fresh checkout (a few seconds),
+    and loads numba's on-disk cache at its first call in a later process.
     """
     from numba import njit
 

@@ -49,6 +49,10 @@ class EventQueue:
         """Remove and return the earliest event."""
         return heapq.heappop(self._heap)
 
+    def restore(self, event: Event) -> None:
+        """Put back an event just popped; it keeps its place (its time, kind and seq)."""
+        heapq.heappush(self._heap, event)
+
     def peek_t_ms(self) -> int | None:
         """Time of the earliest event, or None if empty."""
         return self._heap[0].t_ms if self._heap else None

@@ -136,6 +136,11 @@ class Runtime:
 class RuntimeRun:
     """One run of a :class:`Runtime`: its event queue, its modules' commands and its rules."""
 
+    __slots__ = (
+        "_avoid_ms", "_fuse", "_keep", "_reach_ms", "c_o", "c_p", "last_reach_pose", "motor",
+        "now_ms", "obs", "outcome", "queue", "recorder", "rules", "runtime",
+    )  # fmt: skip
+
     def __init__(
         self,
         runtime: Runtime,
@@ -151,6 +156,10 @@ class RuntimeRun:
         self.obs: Observation = runtime.sim.reset(world, runtime.robot, start, sim_rng)
         self.rules = RunRules(runtime.planner, runtime.robot, runtime.settings, world, sense_rng)
         self.c_p = self.c_o = self.motor = STOP
+        # looked up once: the event loop runs these a few million times a simulated hour
+        self._fuse = runtime.fusion.fuse
+        self._avoid_ms = runtime.settings.avoid_period_ms
+        self._reach_ms = runtime.settings.reach_period_ms
         self.last_reach_pose: Pose | None = None
         self.now_ms = 0
         self.outcome: str | None = None
@@ -167,18 +176,21 @@ class RuntimeRun:
 
         A run that ends (goal reached and stopped, unreachable, collided) stops there.
         """
-        queue, rules = self.queue, self.rules
-        while self.outcome is None and queue and queue.peek_t_ms() < until_ms:  # type: ignore[operator]
+        queue, rules, handle, record = self.queue, self.rules, self._handle, self._record
+        while self.outcome is None and queue:
             event = queue.pop()
+            if event.t_ms >= until_ms:
+                queue.restore(event)  # the next piece starts with it
+                break
             if event.t_ms > self.now_ms:
                 self._advance(event.t_ms - self.now_ms)
                 self.now_ms = event.t_ms
             if rules.outcome is None:
-                self._handle(event.kind, event.payload)
-            self._record(event.kind)
+                handle(event.kind, event.payload)
+            record(event.kind)
             if rules.outcome is not None:
                 self.outcome = rules.outcome
-            elif rules.stopped(self.obs):
+            elif rules.goal_reached and rules.stopped(self.obs):
                 self.outcome = REACHED
         if self.outcome is None and until_ms > self.now_ms:
             self._advance(until_ms - self.now_ms)
@@ -211,12 +223,12 @@ class RuntimeRun:
         rt, now_ms = self.runtime, self.now_ms
         if kind == EventKind.AVOID:
             self.c_o = rt.avoider.command(self.obs.ir)
-            self.motor = rt.fusion.fuse(self.c_p, self.c_o)
-            self.queue.push(now_ms + rt.settings.avoid_period_ms, EventKind.AVOID)
+            self.motor = self._fuse(self.c_p, self.c_o)
+            self.queue.push(now_ms + self._avoid_ms, EventKind.AVOID)
         elif kind == EventKind.REACH:
             self._reach(now_ms)
-            self.motor = rt.fusion.fuse(self.c_p, self.c_o)
-            self.queue.push(now_ms + rt.settings.reach_period_ms, EventKind.REACH)
+            self.motor = self._fuse(self.c_p, self.c_o)
+            self.queue.push(now_ms + self._reach_ms, EventKind.REACH)
         elif kind == EventKind.PLANNER:
             # a new plan starts from the current pose; the reacher takes it at its next tick
             if not len(self.rules.plan(self.obs.pose, now_ms, str(payload))):

@@ -1,0 +1,64 @@
+"""What every benchmark shares: its figures as JSON lines, on stdout and in a results file.
+
+Each figure is one object, ``{"name", "value", "unit", ...details}``.  With ``--out FILE``
+the same lines go to FILE (atomically, when the benchmark ends), followed by one line named
+``run`` that says where and when they were measured (commit, date, cores, Python): the
+documentation's tables are rendered from these files (``results/benchmarks/``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+
+class Report:
+    """The figures of one benchmark run."""
+
+    def __init__(self, out: str | None) -> None:
+        self.out = Path(out) if out else None
+        self.rows: list[dict[str, Any]] = []
+
+    def emit(self, name: str, value: float | None, unit: str, **extra: Any) -> dict[str, Any]:
+        """Print (and keep) one figure, rounded to three decimals."""
+        rounded = None if value is None else round(float(value), 3)
+        return self.row({"name": name, "value": rounded, "unit": unit, **extra})
+
+    def row(self, row: dict[str, Any]) -> dict[str, Any]:
+        """Print (and keep) one row as it is."""
+        print(json.dumps(row), flush=True)
+        self.rows.append(row)
+        return row
+
+    def close(self) -> None:
+        """Write the rows and the ``run`` line to ``--out``, if one was given."""
+        if self.out is None:
+            return
+        from hybridnav.io.files import atomic_write_text
+        from hybridnav.io.provenance import git_commit
+
+        run = {
+            "name": "run",
+            "value": None,
+            "unit": "",
+            "script": Path(sys.argv[0]).name,
+            "argv": sys.argv[1:],
+            "commit": git_commit(),
+            "date_utc": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+            "cpus": os.cpu_count(),
+            "python": platform.python_version(),
+            "platform": platform.platform(),
+        }
+        text = "".join(json.dumps(r) + "\n" for r in [*self.rows, run])
+        atomic_write_text(self.out, text)
+
+
+def add_out_option(parser: argparse.ArgumentParser) -> None:
+    """``--out FILE``: also write the figures there (``results/benchmarks/<script>.jsonl``)."""
+    parser.add_argument("--out", help="also write the JSON lines to this file")
