@@ -238,7 +238,7 @@ def reproduce(cfg: DictConfig, started: float | None = None) -> list[Path]:
         scenario_sim=settings.scenario_sim,
         train_sim=settings.train_sim,
         versions=versions(),
-        machine={"cpus": os.cpu_count(), "platform": platform.platform()},
+        machine={"cpus": os.cpu_count(), "platform": platform.platform(), "cpu": cpu_model()},
         reaching=reaching,
         paper_comparison=comparison_rows(reaching),
         scenarios=scenarios,
@@ -327,6 +327,17 @@ def comparison_rows(reaching: Mapping[str, Any]) -> list[PaperRow]:
             PaperRow(fig.index, fig.mapping, fig.paper, value, fig.unit, fig.where, verdict)
         )
     return rows
+
+
+def cpu_model() -> str:
+    """The processor's model name (bit-identical results are promised on the same model)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
 
 
 def versions() -> dict[str, str]:

@@ -15,6 +15,7 @@ from hybridnav.app.reproduce import (
     stable_step,
 )
 from hybridnav.errors import HybridNavError
+from hybridnav.io.metrics import PROVENANCE_KEYS, Reproduction, RunDocument, TrainingMetrics
 
 FIGURES = (
     "fig4_positioning_error",
@@ -128,24 +129,118 @@ def test_settings_name_the_bad_key() -> None:
         Settings.of(OmegaConf.merge(base, {"scenarios": []}))
 
 
-@pytest.mark.slow
-def test_paper_scale_reproduction_meets_the_papers_figures(tmp_path: Path) -> None:
-    """``hnav reproduce`` in full (about 30 s on 2 cores): every figure the paper states for
-    the indirect map but T(25 mm) (10.0 against 9 steps/m, see the README), and each scenario
-    reaches its goal."""
-    done = hnav("reproduce", f"out_dir={tmp_path}", cwd=tmp_path)
+# -- the paper's scale: the committed results come back -------------------------------------------
+
+PAPER = Path(__file__).resolve().parents[2] / "results" / "paper"
+FIGURE_STEMS = FIGURES
+NOT_RESULTS = {"provenance", "versions", "machine", "files", "stage_wall_s", "wall_s"}
+"""What a reproduction records about the run rather than measures: time, place, paths."""
+
+
+def _measured(doc: Reproduction) -> dict[str, object]:
+    """A reproduction's results: every field but where, when and how long."""
+    fields = {k: v for k, v in doc.to_dict().items() if k not in NOT_RESULTS}
+    for summary in fields["reaching"].values():  # type: ignore[union-attr]
+        summary.pop("model")  # a path under the out_dir
+        summary.pop("train_wall_s")
+    for scenario in fields["scenarios"].values():  # type: ignore[union-attr]
+        scenario.pop("provenance")
+    for row in PROVENANCE_FREE:
+        fields.pop(row, None)
+    return fields
+
+
+PROVENANCE_FREE = ("schema", "schema_version", *PROVENANCE_KEYS)
+
+
+@pytest.fixture(scope="module")
+def paper_scale(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """``hnav reproduce`` at the paper's full scale (about 45 s on 2 cores, cold caches)."""
+    out = tmp_path_factory.mktemp("paper")
+    done = hnav("reproduce", f"out_dir={out}", cwd=out)
     assert done.returncode == 0, done.stderr
-    doc = json.loads((tmp_path / "metrics.json").read_text())
-    verdicts = {(r["index"], r["mapping"]): r["verdict"] for r in doc["paper_comparison"]}
-    for key in (
-        ("E", "indirect"),
-        ("E", "direct"),
-        ("P(5 mm)", "indirect"),
-        ("P(25 mm)", "indirect"),
-    ):
-        assert verdicts[key] == "as good or better", key
-    assert doc["reaching"]["indirect"]["T_25mm"] < 1.15 * 9.0
-    assert {m["outcome"] for m in doc["scenarios"].values()} == {"reached"}
-    assert all(r["success_rate"] >= 0.9 for r in doc["robustness"])
+    return out
+
+
+def test_the_committed_results_come_back(paper_scale: Path) -> None:
+    """Every number of ``results/paper/metrics.json`` and the parts' files, bit for bit, on the
+    processor they were made on (the scenarios are closed-loop runs: a last-bit difference in
+    a float changes the rest of a run)."""
+    committed, fresh = (
+        Reproduction.read(PAPER / "metrics.json"),
+        Reproduction.read(paper_scale / "metrics.json"),
+    )
+    if committed.machine.get("cpu") != fresh.machine.get("cpu"):
+        pytest.skip(f"made on {committed.machine.get('cpu')}, this is {fresh.machine.get('cpu')}")
+    assert _measured(fresh) == _measured(committed)
+    for part in ("train/indirect", "train/direct"):
+        a = TrainingMetrics.read(PAPER / part / "metrics.json")
+        b = TrainingMetrics.read(paper_scale / part / "metrics.json")
+        assert (a.pooled, a.per_trial, a.oracle) == (b.pooled, b.per_trial, b.oracle), part
+    for scenario in committed.scenarios:
+        a = RunDocument.read(PAPER / "runs" / scenario / "metrics.json")
+        b = RunDocument.read(paper_scale / "runs" / scenario / "metrics.json")
+        assert a.metrics == b.metrics, scenario
+    robustness = (PAPER / "robustness" / "robustness.md").read_text()
+    assert (paper_scale / "robustness" / "robustness.md").read_text() == robustness
+
+
+def test_the_committed_figures_come_back_pixel_for_pixel(paper_scale: Path) -> None:
+    from PIL import Image
+
+    committed = Reproduction.read(PAPER / "metrics.json")
+    fresh = Reproduction.read(paper_scale / "metrics.json")
+    if committed.machine.get("cpu") != fresh.machine.get("cpu"):
+        pytest.skip("made on another processor")
+    for stem in FIGURE_STEMS:
+        a = np.asarray(Image.open(PAPER / f"{stem}.png"))
+        b = np.asarray(Image.open(paper_scale / f"{stem}.png"))
+        assert a.shape == b.shape, stem
+        assert np.array_equal(a, b), stem
+
+
+def test_the_committed_report_is_its_metrics_rendered() -> None:
+    """REPORT.md says what metrics.json holds (the report is rendered from it alone)."""
+    from hybridnav.app.paper_report import report_markdown
+
+    doc = Reproduction.read(PAPER / "metrics.json")
+    written = [PAPER / name for name in _report_files()]
+    assert (PAPER / "REPORT.md").read_text() == report_markdown(doc, written)
+
+
+def _report_files() -> list[str]:
+    line = next(
+        row for row in (PAPER / "REPORT.md").read_text().splitlines() if row.startswith("Files: ")
+    )
+    return [name.strip("` ") for name in line.removeprefix("Files: ").split(",")]
+
+
+def test_the_paper_scale_reproduction_meets_the_papers_figures(paper_scale: Path) -> None:
+    """Every figure the paper states for the indirect map but T(25 mm) (see the docs), the
+    direct mapping's too, and each scenario reaches its goal."""
+    doc = Reproduction.read(paper_scale / "metrics.json")
+    verdicts = {(r.index, r.mapping): r.verdict for r in doc.paper_comparison}
+    assert verdicts == {
+        ("E", "indirect"): "as good or better",
+        ("E", "direct"): "as good or better",
+        ("P(5 mm)", "indirect"): "as good or better",
+        ("P(5 mm)", "direct"): None,
+        ("P(25 mm)", "indirect"): "as good or better",
+        ("T(25 mm)", "indirect"): "not reached",
+        ("T(25 mm)", "direct"): "as good or better",
+        ("largest d_i", "indirect"): None,
+        ("largest d_i", "direct"): None,
+        ("E stabilises at", "indirect"): None,
+        ("E stabilises at", "direct"): None,
+    }
+    # the paper's direct map misses P(5 mm) > 0.9; ours too, as the paper says of it
+    assert doc.reaching["direct"].P_5mm is not None
+    assert doc.reaching["direct"].P_5mm < 0.9
+    # T(25 mm), indirect: the one figure not reached; measured 10.01 against the paper's 9
+    t_25 = doc.reaching["indirect"].T_25mm
+    assert t_25 is not None
+    assert t_25 < 1.15 * 9.0
+    assert {s.run.metrics.outcome for s in doc.scenarios.values()} == {"reached"}
+    assert all(r.success_rate >= 0.9 for r in doc.robustness)
     # Fig. 9: the closed doorway makes the planner change its checkpoints
-    assert doc["scenarios"]["fig9_changed_environment"]["plan_changes"] >= 1
+    assert doc.scenarios["fig9_changed_environment"].run.metrics.plan_changes >= 1
