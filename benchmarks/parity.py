@@ -47,6 +47,56 @@ Commands = list[tuple[int, WheelSpeeds]]
 """``(duration_ms, command)`` pairs, in the order a backend receives them."""
 
 
+@dataclass(frozen=True, slots=True)
+class Tolerance:
+    position_mm: float
+    heading_deg: float
+    wheel_speed_mm_s: float
+    slip_pct: float
+
+    def exceeded(self, row: ParityRow) -> list[str]:
+        """What ``row`` exceeds, as readable strings (empty: within tolerance)."""
+        checks = {
+            "max_position_mm": (row.max_position_mm, self.position_mm),
+            "max_heading_deg": (row.max_heading_deg, self.heading_deg),
+            "max_wheel_speed_mm_s": (row.max_wheel_speed_mm_s, self.wheel_speed_mm_s),
+            "slip_pct": (row.slip_pct, self.slip_pct),
+        }
+        return [
+            f"{row.sequence} on {row.backend}: {key} {value:.3f} > {limit}"
+            for key, (value, limit) in checks.items()
+            if value > limit
+        ]
+
+
+TOLERANCES: dict[str, dict[str, Tolerance]] = {
+    # every open-loop sequence of :func:`command_sequences` against the kinematic backend
+    "sequences": {
+        # measured: 1.07 mm (reverse, 1.6 m), 0.074 deg, 1.88 mm/s, 0.24 % (spins)
+        "pybullet": Tolerance(
+            position_mm=2.0, heading_deg=0.15, wheel_speed_mm_s=3.0, slip_pct=0.5
+        ),
+        # measured: 2.79 mm (reverse), 0.91 deg (the 50 mm arc), 3.64 mm/s, 0.49 % (spins)
+        "pybullet_fast": Tolerance(
+            position_mm=4.0, heading_deg=1.5, wheel_speed_mm_s=6.0, slip_pct=1.0
+        ),
+    },
+    # the classic reacher's noise-free 20 s run through plain_three_rooms, replayed open loop
+    "replay": {
+        # measured: 0.17 mm, 0.037 deg, 1.31 mm/s, 0.09 %
+        "pybullet": Tolerance(
+            position_mm=0.4, heading_deg=0.08, wheel_speed_mm_s=2.5, slip_pct=0.2
+        ),
+        # measured: 1.72 mm, 0.20 deg, 2.55 mm/s, 0.18 %
+        "pybullet_fast": Tolerance(
+            position_mm=3.5, heading_deg=0.45, wheel_speed_mm_s=5.0, slip_pct=0.4
+        ),
+    },
+}
+"""How far a pybullet preset may drive from the kinematic robot, about twice what it does
+(``tests/sim/test_parity.py`` holds them; the measurements are beside each)."""
+
+
 def command_sequences(
     robot: RobotSpec, n_commands: int = 80, hold_ms: int = HOLD_MS
 ) -> dict[str, Commands]:

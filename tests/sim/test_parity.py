@@ -1,18 +1,16 @@
 """The pybullet backend drives like the kinematic one: the same commands, open loop, noise off.
 
-Tolerances sit a few times above what the backends measure (benchmarks/bench_bullet.py
---parity prints the table).  With the default preset (4 ms, 50 iterations, cone friction)
-every sequence stays within 0.6 mm and 0.02 deg of the kinematic robot, wheel speeds within
-1.7 mm/s and slip under 0.3 %; with pybullet_fast (8 ms, pyramid friction) within 1.1 mm,
-0.4 deg, 3.3 mm/s and 0.5 %.  The wheel-speed difference is mostly when each backend reads
-its encoders: pybullet reports the speed of the last physics step (the lag's mean over it),
-the kinematic backend the speed at its end, c* substep / (2 tau) apart after a step change.
+The tolerances (``benchmarks/parity.py``: ``TOLERANCES``, with what was measured beside each)
+sit about twice above what the backends measure (``benchmarks/bench_bullet.py --parity``
+prints the table).  The wheel-speed difference is mostly when each backend reads its
+encoders: pybullet reports the speed of the last physics step (the lag's mean over it), the
+kinematic backend the speed at its end, c* substep / (2 tau) apart after a step change.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -33,44 +31,8 @@ pytestmark = pytest.mark.bullet
 ROBOT = RobotSpec(noise=False)
 
 
-@dataclass(frozen=True, slots=True)
-class Tolerance:
-    position_mm: float
-    heading_deg: float
-    wheel_speed_mm_s: float
-    slip_pct: float
-
-    def exceeded(self, row: parity.ParityRow) -> list[str]:
-        """What ``row`` exceeds, as readable strings (empty: within tolerance)."""
-        checks = {
-            "max_position_mm": (row.max_position_mm, self.position_mm),
-            "max_heading_deg": (row.max_heading_deg, self.heading_deg),
-            "max_wheel_speed_mm_s": (row.max_wheel_speed_mm_s, self.wheel_speed_mm_s),
-            "slip_pct": (row.slip_pct, self.slip_pct),
-        }
-        return [
-            f"{row.sequence} on {row.backend}: {key} {value:.3f} > {limit}"
-            for key, (value, limit) in checks.items()
-            if value > limit
-        ]
-
-
-SEQUENCES = {
-    # measured: 1.07 mm (reverse, 1.6 m), 0.07 deg, 1.88 mm/s, 0.24 % (spins)
-    "pybullet": Tolerance(position_mm=2.0, heading_deg=0.5, wheel_speed_mm_s=4.0, slip_pct=1.0),
-    # measured: 2.78 mm (reverse), 0.91 deg (the 50 mm arc), 3.64 mm/s, 0.49 % (spins)
-    "pybullet_fast": Tolerance(
-        position_mm=4.0, heading_deg=1.5, wheel_speed_mm_s=8.0, slip_pct=2.0
-    ),
-}
-REPLAY = {
-    # the classic reacher's 20 s run through the three rooms; measured: 0.17 mm, 0.04 deg
-    "pybullet": Tolerance(position_mm=3.0, heading_deg=1.0, wheel_speed_mm_s=4.0, slip_pct=1.0),
-    # measured: 1.72 mm, 0.20 deg (the EKM's run: 2.69 mm, 0.68 deg)
-    "pybullet_fast": Tolerance(
-        position_mm=5.0, heading_deg=2.0, wheel_speed_mm_s=8.0, slip_pct=2.0
-    ),
-}
+SEQUENCES = parity.TOLERANCES["sequences"]
+REPLAY = parity.TOLERANCES["replay"]
 REFERENCE_SLIP_MM = 0.1
 """The slip measure on the slip-free kinematic backend (measured: under 0.02 mm)."""
 
