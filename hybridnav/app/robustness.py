@@ -43,8 +43,8 @@ class Perturbation:
         obstacle_radius_m: a disc obstacle's radius is drawn uniformly from this range.
         moving_speed_factor: the moving obstacle's angular speed is scaled by a factor
             drawn uniformly from this range; its phase is uniform on the circle.
-        change_shift_ms: timed changes move by a multiple of 1024 ms within +- this (the
-            doorway of Fig. 9 still closes while the robot is on its way to it).
+        change_shift_ms: timed changes move by a multiple of the reach period within +- this
+            (the doorway of Fig. 9 still closes while the robot is on its way to it).
     """
 
     obstacle_shift_m: float = 0.03
@@ -54,7 +54,11 @@ class Perturbation:
 
 
 def perturb_world(
-    world: World, rng: np.random.Generator, radius_m: float, how: Perturbation | None = None
+    world: World,
+    rng: np.random.Generator,
+    radius_m: float,
+    how: Perturbation | None = None,
+    period_ms: int = 1024,
 ) -> World:
     """A randomised variant of ``world``; obstacles stay clear of the start, goal and walls.
 
@@ -95,9 +99,9 @@ def perturb_world(
             phase_rad=float(rng.uniform(0.0, 2.0 * math.pi)),
         )
         moving.append(replace(m, path=path))
-    steps = how.change_shift_ms // 1024
+    steps = how.change_shift_ms // period_ms
     changes = tuple(
-        replace(c, t_ms=max(1024, c.t_ms + 1024 * int(rng.integers(-steps, steps + 1))))
+        replace(c, t_ms=max(period_ms, c.t_ms + period_ms * int(rng.integers(-steps, steps + 1))))
         for c in world.changes
     )
     return replace(
@@ -125,7 +129,8 @@ def run_one(job: RobustnessJob) -> dict[str, Any]:
     run_rng, world_rng = seed_generators(job.seed, 2)
     world = exp.world
     if job.variant == "randomised":
-        world = perturb_world(world, world_rng, exp.robot.radius_m)
+        period_ms = exp.runtime.settings.reach_period_ms
+        world = perturb_world(world, world_rng, exp.robot.radius_m, period_ms=period_ms)
     t0 = time.perf_counter()
     try:
         result = exp.runtime.run(world, run_rng, int(cfg.horizon_ms))

@@ -99,20 +99,26 @@ def train_in_runtime(
     streams: TrialStreams,
     steps: int,
     sim: SimBackend | None = None,
-    reach_period_ms: int = 1024,
-    avoid_period_ms: int = 128,
+    periods: RuntimeSettings | None = None,
 ) -> RunResult:
     """``steps`` training steps of ``model`` (in place) by the runtime, every event recorded.
 
     The reference the compiled training loop is tested against; ``sim`` defaults to the
-    kinematic backend.
+    kinematic backend, ``periods`` (the module periods) to the runtime's defaults.
     """
     from hybridnav.sim.kinematic import KinematicBackend
 
+    p = periods or RuntimeSettings()
     runtime = training_runtime(
-        model, sim or KinematicBackend(), robot, protocol, streams, reach_period_ms, avoid_period_ms
+        model,
+        sim or KinematicBackend(),
+        robot,
+        protocol,
+        streams,
+        p.reach_period_ms,
+        p.avoid_period_ms,
     )
-    return runtime.run(world, streams.generator("run"), steps * reach_period_ms, start=ORIGIN)
+    return runtime.run(world, streams.generator("run"), steps * p.reach_period_ms, start=ORIGIN)
 
 
 class _Discard(Recorder):
