@@ -170,7 +170,7 @@ def reproduce(ctx: typer.Context) -> None:
 
     Writes results/paper/REPORT.md, metrics.json and Figs. 4-9 (PNG and PDF). Extra arguments
     are overrides of conf/reproduce.yaml, e.g. seed=1 scale=smoke out_dir=results/smoke
-    sim=pybullet robustness_seeds=0.
+    scenario_sim=pybullet robustness_seeds=0.
     """
     import time
 

@@ -3,7 +3,7 @@
 A named model is a folder ``<models_dir>/<NAME>/`` holding the run's ``ekm.h5`` and its
 ``metrics.json``.  ``models_dir`` is ``paths.models_dir`` (default ``models/`` in the working
 folder, or ``$HNAV_MODELS_DIR``).  Wherever a model is asked for (``model=``,
-``init_model=``, ``reacher.model=``), a value that is an existing path is that path, and a
+``init_model=``), a value that is an existing path is that path, and a
 bare name is looked up there.  Reading a model reads HDF5 arrays and JSON text only; nothing
 stored in a file is ever executed.
 """

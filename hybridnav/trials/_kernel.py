@@ -1,8 +1,8 @@
 """Compiled §3.1 trials: online training and the learning-off test, in one numba loop each.
 
-The training loop is the runtime's target-reaching tick (``Runtime._reach``) and the
-kinematic backend's ``advance`` unrolled for an obstacle-free world, with no avoider and
-beta = 1: it calls the same compiled EKM step, motor model and drive functions and takes
+The training loop is the runtime's target-reaching tick (``RuntimeRun._reach``, with the rules
+of :meth:`~hybridnav.runtime.rules.RunRules.reach_tick`) and the kinematic backend's
+``advance`` unrolled for an obstacle-free world, with no avoider and beta = 1: it calls the same compiled EKM step, motor model and drive functions and takes
 its noise from the same streams in the same order, so a test checks that the runtime and
 this loop give identical arrays.  The test loop adds what the protocol needs and the runtime
 has no use for: the closest approach and the first time within each epsilon at every
@@ -113,7 +113,7 @@ def _tick_command(
     explore_draws,
     used,
 ):
-    """``Runtime._reach`` after learning: pass reached (or given-up) targets, then c_p."""
+    """``RunRules.reach_tick`` and the command: pass reached (or given-up) targets, then c_p."""
     n_targets = targets.shape[0]
     while True:
         j = int(state[S_TARGET])
