@@ -2,9 +2,10 @@
 
 The training loop is the runtime's target-reaching tick (``RuntimeRun._reach``, with the rules
 of :meth:`~hybridnav.runtime.rules.RunRules.reach_tick`) and the kinematic backend's
-``advance`` unrolled for an obstacle-free world, with no avoider and beta = 1: it calls the same compiled EKM step, motor model and drive functions and takes
-its noise from the same streams in the same order, so a test checks that the runtime and
-this loop give identical arrays.  The test loop adds what the protocol needs and the runtime
+``advance`` unrolled for an obstacle-free world, with no avoider and beta = 1: it calls the
+same compiled EKM step, motor model and drive functions and takes its noise from the same
+streams in the same order, so a test checks that the runtime and this loop give identical
+arrays.  The test loop adds what the protocol needs and the runtime
 has no use for: the closest approach and the first time within each epsilon at every
 substep, a stop rule, and the oracle reacher.
 """
