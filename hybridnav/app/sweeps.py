@@ -318,10 +318,24 @@ def _result_of(ret: JobReturn, num: int) -> JobResult:
         folder = str(ret.working_dir or "")
     if ret.status == JobStatus.COMPLETED:
         return JobResult(num, folder, ok=True)
-    err = ret._return_value  # the property would print Hydra's own message and re-raise
+    err = _job_exception(ret)
     if isinstance(err, SweepJobError):
         return JobResult(num, folder, ok=False, error=err.message, user_error=True)
     return JobResult(num, folder, ok=False, error=f"{type(err).__name__}: {one_line(err)}")
+
+
+def _job_exception(ret: JobReturn) -> BaseException:
+    """A failed job's exception, through Hydra's public ``return_value`` (which re-raises it),
+    without the line it writes to stderr: the sweep's own summary says it better."""
+    import contextlib
+    import io
+
+    try:
+        with contextlib.redirect_stderr(io.StringIO()):
+            ret.return_value  # noqa: B018 - the property re-raises the job's exception
+    except BaseException as err:  # a job may have raised anything, SystemExit included
+        return err
+    return RuntimeError("the job failed without an exception")
 
 
 def _jobs_at_once(launcher: Launcher, batch_size: int) -> int | None:
