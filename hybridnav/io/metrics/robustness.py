@@ -1,0 +1,75 @@
+"""``robustness.json`` of ``hnav robustness``: each scenario over many seeds."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, ClassVar
+
+from hybridnav.io.files import atomic_write_text, read_json_object
+from hybridnav.io.metrics.fields import Fields, checked_schema, dumps, plain_row
+
+
+@dataclass(frozen=True, slots=True)
+class RobustnessRow:
+    """One scenario and variant of ``hnav robustness``, over its seeds."""
+
+    scenario: str
+    variant: str
+    runs: int
+    success_rate: float
+    mean_contacts: float
+    runs_with_contact: int
+    mean_path_ratio: float | None
+    max_path_ratio: float | None
+    median_min_clearance_mm: float
+    mean_time_to_goal_s: float | None
+    mean_replans: float
+    outcomes: dict[str, int]
+
+
+@dataclass(frozen=True, slots=True)
+class RobustnessDoc:
+    """``robustness.json``: the sweep's table, how many seeds, and what it cost."""
+
+    SCHEMA: ClassVar[str] = "hybridnav.robustness"
+    VERSION: ClassVar[int] = 1
+
+    seeds: int
+    variants: list[str]
+    wall_s: float
+    simulated_s: float
+    table: list[RobustnessRow]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The document."""
+        return {
+            "schema": self.SCHEMA,
+            "schema_version": self.VERSION,
+            "seeds": self.seeds,
+            "variants": self.variants,
+            "wall_s": self.wall_s,
+            "simulated_s": self.simulated_s,
+            "table": [asdict(r) for r in self.table],
+        }
+
+    def write(self, path: str | Path) -> Path:
+        """Write the document atomically."""
+        return atomic_write_text(path, dumps(self.to_dict()))
+
+    @classmethod
+    def read(cls, path: str | Path) -> RobustnessDoc:
+        """Read and check a ``robustness.json``."""
+        doc = read_json_object(path)
+        checked_schema(path, doc, cls.SCHEMA, cls.VERSION)
+        f = Fields(doc, path)
+        return cls(
+            seeds=f.integer("seeds"),
+            variants=[str(v) for v in f.rows("variants")],
+            wall_s=f.number("wall_s"),
+            simulated_s=f.number("simulated_s"),
+            table=[
+                plain_row(RobustnessRow, row, path, f"table[{i}]")
+                for i, row in enumerate(f.rows("table"))
+            ],
+        )
