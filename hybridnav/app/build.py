@@ -11,7 +11,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from omegaconf import DictConfig
+from omegaconf import DictConfig, open_dict
 
 from hybridnav.app.config import models_dir, node
 from hybridnav.errors import HybridNavError, reject_unknown_keys
@@ -56,6 +56,25 @@ def build_reacher(cfg: DictConfig) -> Any:
             "to run it, or leave model= out"
         )
     return factory.from_model(model_file(cfg).trial_model(cfg.get("model_trial")))
+
+
+def as_run(cfg: DictConfig, key: str = "model") -> DictConfig:
+    """The config as it ran, for the record: a trained map's own settings in place of the
+    ``reacher`` node's (which they overrode), the model's path resolved, its trial chosen.
+
+    ``key`` names the model (``model`` for ``hnav run``, ``init_model`` for ``hnav train``);
+    without one the config is returned as it is.
+    """
+    if not cfg.get(key):
+        return cfg
+    models = model_file(cfg, key)
+    trial = models.trial_index(cfg.get("model_trial"))
+    record = cfg.copy()
+    with open_dict(record):
+        record.reacher = {"name": str(cfg.reacher.name), **models.settings.as_dict()}
+        record[key] = str(models.path)
+        record.model_trial = trial
+    return record
 
 
 def check_reacher_model(cfg: DictConfig) -> None:

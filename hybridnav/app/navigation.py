@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from omegaconf import DictConfig
 
-from hybridnav.app.build import build_experiment, check_reacher_model
+from hybridnav.app.build import as_run, build_experiment, check_reacher_model
 from hybridnav.app.config import output_dir, resolved_yaml, seed_generators
 from hybridnav.errors import HybridNavError
 
@@ -36,7 +36,7 @@ def run(cfg: DictConfig) -> RunOutput:
     (rng,) = seed_generators(cfg.seed, 1)
     out = output_dir(cfg)
     path = out / "trajectory.h5"
-    prov = provenance(resolved_yaml(cfg), int(cfg.seed))
+    prov = provenance(resolved_yaml(as_run(cfg)), int(cfg.seed))
     with atomic_h5(path, SCHEMA, SCHEMA_VERSION, prov) as f:
         recorder = Recorder(exp.robot.n_ir, sink=TrajectoryWriter(f, exp.robot.n_ir))
         try:

@@ -138,7 +138,7 @@ UNUSED: dict[str, dict[str, str]] = {
 }
 """Keys a verb composes but never reads, and why: an override of one is refused."""
 _PERIODS = ("runtime.reach_period_ms", "runtime.avoid_period_ms")
-_WITH_MODEL = "a trained map (model=) runs with the settings it was trained with"
+_WITH_MODEL = "a trained map runs (and trains on) with the settings it was trained with"
 
 
 def refuse_unused(verb: str, args: Sequence[str]) -> None:
@@ -166,10 +166,11 @@ def refuse_unused(verb: str, args: Sequence[str]) -> None:
                     f"override {key}: not used by hnav {verb}: the §3.1 protocol takes the "
                     "module periods from runtime: and its own rules from protocol:"
                 )
-    if verb == "run" and "model" in keys:
+    model_key = {"run": "model", "train": "init_model"}.get(verb)
+    if model_key in keys:
         for key in keys:
             if key.startswith("reacher.") and key != "reacher.name":
-                raise HybridNavError(f"override {key}: not used with model=: {_WITH_MODEL}")
+                raise HybridNavError(f"override {key}: not used with {model_key}=: {_WITH_MODEL}")
 
 
 def check_overrides(verb: str, args: list[str]) -> None:

@@ -19,6 +19,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from hybridnav.app.build import (
+    as_run,
     build_robot,
     build_settings,
     build_slot,
@@ -229,7 +230,7 @@ def _write_training(
 
     models = [o.model for o in outcomes]
     curve = Curve.of(outcomes[0].curve_steps, protocol.epsilons_m, [o.curve for o in outcomes])
-    prov = provenance(resolved_yaml(cfg), seed)
+    prov = provenance(resolved_yaml(as_run(cfg, "init_model")), seed)
     path = write_model(
         out / "ekm.h5",
         models,

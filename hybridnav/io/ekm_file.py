@@ -103,12 +103,16 @@ class ModelFile:
     attrs: dict[str, Any]
 
     def trial_model(self, trial: int | None = None) -> EkmModel:
-        """Trial ``trial``'s map; None: the trial whose last test had the lowest E."""
+        """A copy of trial ``trial``'s map (:meth:`trial_index` says which for None)."""
+        return self.models[self.trial_index(trial)].copy()
+
+    def trial_index(self, trial: int | None = None) -> int:
+        """``trial``, checked; None: the trial whose last test had the lowest E."""
         if trial is None:
             if self.curve is None or not len(self.curve.steps):
-                return self.models[0].copy()
+                return 0
             final = self.curve.mean_positioning_error_m[:, -1]
-            trial = int(np.nanargmin(final)) if np.isfinite(final).any() else 0
+            return int(np.nanargmin(final)) if np.isfinite(final).any() else 0
         if (
             not isinstance(trial, int)
             or isinstance(trial, bool)
@@ -117,7 +121,7 @@ class ModelFile:
             raise HybridNavError(
                 f"model_trial: {self.path} has trials 0..{len(self.models) - 1}, got {trial!r}"
             )
-        return self.models[trial].copy()
+        return trial
 
 
 def write_model(

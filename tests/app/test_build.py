@@ -33,3 +33,20 @@ def test_a_bad_model_file_is_one_line_naming_it(compose_cfg, tmp_path: Path) -> 
 def test_a_reacher_that_takes_no_map_refuses_a_model(compose_cfg, ci_model: Path) -> None:
     with pytest.raises(HybridNavError, match=r"^model: reacher=classic runs no trained map"):
         build_reacher(compose_cfg("run", "reacher=classic", f"model={ci_model}"))
+
+
+def test_a_run_records_the_settings_its_model_ran_with(compose_cfg, ci_model: Path) -> None:
+    """The reacher node the record keeps is the model's, not the ekm.yaml it overrode."""
+    import yaml
+
+    from hybridnav.app.build import as_run
+    from hybridnav.app.config import resolved_yaml
+
+    cfg = compose_cfg("run", "reacher=ekm", f"model={ci_model}")
+    recorded = yaml.safe_load(resolved_yaml(as_run(cfg)))
+    stored = read_model(ci_model)
+    assert recorded["reacher"] == {"name": "ekm", **stored.settings.as_dict()}
+    assert recorded["reacher"]["anneal_steps"] == 16000  # CI_TRAINING's, not ekm.yaml's 80000
+    assert (recorded["model"], recorded["model_trial"]) == (str(ci_model), 0)
+    plain = compose_cfg("run", "reacher=classic")
+    assert as_run(plain) is plain

@@ -56,3 +56,10 @@ def test_a_model_file_records_what_ran(ci_model: Path) -> None:
     recorded = yaml.safe_load(read_model(ci_model).attrs["config_yaml"])
     assert not {"planner", "avoider", "fusion"} & set(recorded)
     assert set(recorded["runtime"]) == {"reach_period_ms", "avoid_period_ms"}
+
+
+def test_reacher_settings_beside_an_init_model_are_refused() -> None:
+    with pytest.raises(
+        HybridNavError, match=r"^override reacher.eta_final: not used with init_model="
+    ):
+        compose("train", ["init_model=ekm15", "reacher.eta_final=0.1"])
