@@ -364,6 +364,9 @@ def test_rgb_array_frames_show_the_world() -> None:
         ({"goal_bonus": "lots"}, "goal_bonus: must be a number"),
         ({"progress_reward_per_m": math.nan}, "progress_reward_per_m"),
         ({"render_mode": "human"}, "render_mode"),
+        # the reach tick's rules: the policy replaces the reacher they belong to
+        ({"overrides": ["runtime.learn=true"]}, "runtime.learn: the environment's policy"),
+        ({"overrides": ["runtime.checkpoint_step_cap=30"]}, "runtime.checkpoint_step_cap"),
     ],
     ids=lambda v: str(v)[:40] if isinstance(v, dict) else None,
 )
