@@ -1,0 +1,1 @@
+- model=results/pybullet/model/ekm.h5

@@ -1,0 +1,2 @@
+- sim=pybullet
+- model=results/pybullet/model/ekm.h5

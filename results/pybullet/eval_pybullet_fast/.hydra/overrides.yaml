@@ -1,0 +1,2 @@
+- sim=pybullet_fast
+- model=results/pybullet/model/ekm.h5

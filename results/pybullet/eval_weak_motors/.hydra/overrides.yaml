@@ -1,0 +1,3 @@
+- sim=pybullet_fast
+- sim.max_wheel_torque_nm=0.0001
+- model=results/pybullet/model/ekm.h5

@@ -1,0 +1,4 @@
+- sim=pybullet
+- init_model=results/pybullet/model/ekm.h5
+- protocol.train_steps=5000
+- protocol.test_interval_steps=1000

@@ -1,0 +1,5 @@
+- sim=pybullet_fast
+- sim.max_wheel_torque_nm=0.0001
+- init_model=results/pybullet/model/ekm.h5
+- protocol.train_steps=5000
+- protocol.test_interval_steps=1000
