@@ -2,7 +2,7 @@
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: help demo test test-full lint type format bench clean
+.PHONY: help demo test test-full lint type format bench clean docs
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-10s %s\n", $$1, $$2}'
@@ -27,6 +27,10 @@ format:  ## apply ruff's fixes and formatting
 
 bench:  ## print the speed figures as JSON lines
 	$(BIN)/python benchmarks/bench_kinematic.py && $(BIN)/python benchmarks/bench_cli.py
+
+docs:  ## build the documentation site into site/ (mkdocs build --strict), installing mkdocs if missing
+	$(BIN)/python -c "import material, mkdocstrings_handlers.python" 2>/dev/null || $(BIN)/pip install -q "mkdocs-material>=9.5" "mkdocstrings[python]>=0.26"
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
 clean:  ## remove the venv, caches and results (but the committed results/paper/)
 	rm -rf $(VENV) .pytest_cache .ruff_cache build dist
