@@ -2,7 +2,7 @@
 
 Every variant trains 5 trials x 100,000 steps (seed 0) and tests them with the oracles on
 the same targets; it prints one JSON object per variant and, at the end, a Markdown table
-(the one in the README, "EKM: what departs from the paper").  About 15 s per variant on 2
+(the one in docs/ekm.md, "What departs from the paper").  About 15 s per variant on 2
 cores.
 
     python benchmarks/ekm_departures.py [--steps 100000] [--only NAME ...]

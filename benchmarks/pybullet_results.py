@@ -82,7 +82,7 @@ def main() -> None:
             wanted = True
         if wanted:
             run(name, argv, out)
-    lines = ["# results/pybullet", "", f"Made by `python {Path(__file__).name}`:", "",
+    lines = ["# results/pybullet", "", "Made by `python benchmarks/pybullet_results.py`:", "",
              "| folder | command |", "| --- | --- |"]  # fmt: skip
     lines += [f"| `{name}/` | `hnav {' '.join(argv)}` |" for name, argv in parts(out).items()]
     (out / "README.md").write_text("\n".join(lines) + "\n")

@@ -47,18 +47,3 @@ def test_wheel_ships_configs_and_worlds(wheel: Path) -> None:
     assert "hybridnav/py.typed" in names
     assert "hybridnav/_commit.txt" in names
     assert any(n.endswith("entry_points.txt") for n in names)
-
-
-def test_ci_runs_the_readme_test_command_and_the_makefile_agrees() -> None:
-    readme = (ROOT / "README.md").read_text()
-    block = readme.split("## Quick start", 1)[1].split("```bash", 1)[1].split("```", 1)[0]
-    commands = [line for line in block.splitlines() if line and not line.startswith("#")]
-    assert len(commands) == 2
-    main_job, tests = commands
-    assert main_job.endswith("hnav reproduce")
-    ci = [line for line in (ROOT / ".ci" / "run").read_text().splitlines() if line]
-    assert ci[-1] == tests
-    makefile = (ROOT / "Makefile").read_text()
-    assert "demo:  ##" in makefile
-    assert f"\t{main_job}\n" in makefile
-    assert f"\t{tests}\n" in makefile

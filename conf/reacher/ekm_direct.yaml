@@ -1,6 +1,6 @@
 # The direct-mapping EKM baseline (§2.2: c_p = c_k), with the settings it needs to learn online:
 # Eq. 4's direction priority (a 0.3 rad band) and exploration noise while training. Without
-# them its outputs collapse to one command (see README, "EKM: what departs from the paper").
+# them its outputs collapse to one command (docs/ekm.md, "What departs from the paper").
 defaults:
   - ekm
   - _self_

@@ -67,11 +67,12 @@ def run(cfg: DictConfig) -> RunOutput:
 
 def describe(metrics: RunMetrics) -> str:
     """One line for the terminal: the outcome and its figures."""
-    ratio = "-" if metrics.path_ratio is None else f"{metrics.path_ratio:.2f}"
+    # a ratio only for a reached goal with a way to it (the world may have none)
+    ratio = "" if metrics.path_ratio is None else f" (x{metrics.path_ratio:.2f} the shortest)"
     return (
         f"{metrics.outcome}: {metrics.checkpoints_reached} checkpoint(s) in "
-        f"{metrics.duration_s:.2f} s simulated, path {metrics.path_length_m:.3f} m "
-        f"(x{ratio} the shortest), {metrics.contacts} contact(s), min clearance "
+        f"{metrics.duration_s:.2f} s simulated, path {metrics.path_length_m:.3f} m"
+        f"{ratio}, {metrics.contacts} contact(s), min clearance "
         f"{1000 * metrics.min_clearance_m:.1f} mm, {metrics.replans} replan(s)"
     )
 

@@ -44,7 +44,7 @@ def compiled() -> ModuleType:
 
 @dataclass(frozen=True, slots=True)
 class EkmSettings:
-    """Hyperparameters of the EKM; the defaults are the ones measured best (README, EKM).
+    """Hyperparameters of the EKM; the defaults are the ones measured best (docs/ekm.md).
 
     Attributes:
         mapping: ``indirect`` (control matrices M_i, Eq. 5) or ``direct`` (outputs c_i).

@@ -1,6 +1,6 @@
 """EKM model files (``ekm.h5``): self-describing HDF5.
 
-Model file, schema ``hybridnav.ekm`` v1 (documented in the README, "Model file"):
+Model file, schema ``hybridnav.ekm`` v1 (documented in docs/file-formats.md):
 
 - root attributes: ``schema``, ``schema_version``, the provenance (``config_yaml``,
   ``seed``, ``hybridnav_version``, ``git_commit``, ``created_utc``), ``mapping``,

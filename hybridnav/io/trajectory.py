@@ -1,6 +1,6 @@
 """Trajectory files (``trajectory.h5``, schema ``hybridnav.trajectory``): one run, every event.
 
-Layout (documented in the README):
+Layout (documented in docs/file-formats.md):
 
     /            attrs: schema, schema_version, provenance (config_yaml, seed,
                  hybridnav_version, git_commit, created_utc), world_name, world_source,

@@ -320,6 +320,7 @@ def test_readme_quick_start_is_what_ci_and_the_makefile_run() -> None:
     assert reproduce.endswith("hnav reproduce")
     ci = [line for line in (ROOT / ".ci" / "run").read_text().splitlines() if line.strip()]
     assert tests in ci, f".ci/run does not run the README's test command {tests!r}"
+    assert "make docs" in ci, ".ci/run does not build the documentation site"
     makefile = (ROOT / "Makefile").read_text()
     assert f"\t{reproduce}\n" in makefile
     assert f"\t{tests}\n" in makefile
