@@ -177,13 +177,16 @@ class RuntimeRun:
         A run that ends (goal reached and stopped, unreachable, collided) stops there.
         """
         queue, rules, handle, record = self.queue, self.rules, self._handle, self._record
+        advance, moved = self.runtime.sim.advance, rules.moved
         while self.outcome is None and queue:
             event = queue.pop()
             if event.t_ms >= until_ms:
                 queue.restore(event)  # the next piece starts with it
                 break
             if event.t_ms > self.now_ms:
-                self._advance(event.t_ms - self.now_ms)
+                before = self.obs.pose
+                self.obs = advance(event.t_ms - self.now_ms, self.motor)
+                moved(before, self.obs)
                 self.now_ms = event.t_ms
             if rules.outcome is None:
                 handle(event.kind, event.payload)
