@@ -2,7 +2,7 @@
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: help demo test test-full lint type format bench clean docs
+.PHONY: help demo test test-full lint layers type format bench bench-all results-pybullet clean docs
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-10s %s\n", $$1, $$2}'
@@ -19,19 +19,31 @@ test-full:  ## every test, paper-scale ones included
 type:  ## mypy strict on hybridnav/
 	$(BIN)/mypy
 
-lint:  ## ruff check and format check
-	$(BIN)/ruff check . && $(BIN)/ruff format --check .
+lint:  ## ruff check and format check, and the import-linter layers
+	$(BIN)/ruff check . && $(BIN)/ruff format --check . && $(BIN)/lint-imports
+
+layers:  ## the import-linter contracts of pyproject.toml: layers, no cycle, private modules
+	$(BIN)/lint-imports
 
 format:  ## apply ruff's fixes and formatting
 	$(BIN)/ruff check --fix . && $(BIN)/ruff format .
 
-bench:  ## print the speed figures as JSON lines
-	$(BIN)/python benchmarks/bench_kinematic.py && $(BIN)/python benchmarks/bench_cli.py
+bench:  ## the quick benchmarks, into results/benchmarks/ (then: python docs/blocks.py)
+	for b in bench_kinematic bench_planner bench_cli; do \
+	  $(BIN)/python benchmarks/$$b.py --out results/benchmarks/$$b.jsonl || exit 1; done
+
+bench-all: bench  ## every benchmark (about 20 minutes), into results/benchmarks/
+	for b in bench_ekm bench_navigation bench_sweep ekm_departures; do \
+	  $(BIN)/python benchmarks/$$b.py --out results/benchmarks/$$b.jsonl || exit 1; done
+	$(BIN)/python benchmarks/bench_bullet.py --parity --out results/benchmarks/bench_bullet.jsonl
+
+results-pybullet:  ## the pybullet transfer and scenario results, into results/pybullet/ (about 30 minutes)
+	$(BIN)/python benchmarks/pybullet_results.py
 
 docs:  ## build the documentation site into site/ (mkdocs build --strict), installing mkdocs if missing
 	$(BIN)/python -c "import material, mkdocstrings_handlers.python" 2>/dev/null || $(BIN)/pip install -q "mkdocs-material>=9.5" "mkdocstrings[python]>=0.26"
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
-clean:  ## remove the venv, caches and results (but the committed results/paper/)
+clean:  ## remove the venv, caches and results (but the committed paper, benchmarks, pybullet)
 	rm -rf $(VENV) .pytest_cache .ruff_cache build dist
-	find results -mindepth 1 -maxdepth 1 ! -name paper -exec rm -rf {} + 2>/dev/null || true
+	find results -mindepth 1 -maxdepth 1 ! -name paper ! -name benchmarks ! -name pybullet -exec rm -rf {} + 2>/dev/null || true
