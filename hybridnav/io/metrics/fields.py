@@ -5,9 +5,10 @@ from __future__ import annotations
 import json
 from dataclasses import fields
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 from hybridnav.errors import HybridNavError
+from hybridnav.io.files import atomic_write_text, read_json_object
 
 T = TypeVar("T")
 Provenance = dict[str, Any]
@@ -108,3 +109,30 @@ def plain_row(kind: type[T], row: object, path: Path | str, where: str) -> T:
     if missing:
         raise HybridNavError(f"{path}: {where}.{missing[0]}: missing")
     return kind(**{n: row[n] for n in names})
+
+
+class Document:
+    """What each document type shares: its schema, its atomic writer and its checked opening.
+
+    A subclass is a frozen dataclass with ``SCHEMA``, ``VERSION`` and ``to_dict``, and reads
+    itself in ``read`` from :meth:`open_fields`.
+    """
+
+    __slots__ = ()
+    SCHEMA: ClassVar[str]
+    VERSION: ClassVar[int]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The document as JSON data, in its documented key order."""
+        raise NotImplementedError
+
+    def write(self, path: str | Path) -> Path:
+        """Write the document atomically."""
+        return atomic_write_text(path, dumps(self.to_dict()))
+
+    @classmethod
+    def open_fields(cls, path: str | Path) -> Fields:
+        """The fields of the JSON file at ``path``, its schema and version checked."""
+        doc = read_json_object(path)
+        checked_schema(path, doc, cls.SCHEMA, cls.VERSION)
+        return Fields(doc, path)

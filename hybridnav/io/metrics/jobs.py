@@ -2,18 +2,16 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
 from hybridnav.errors import HybridNavError
-from hybridnav.io.files import atomic_write_text, read_json_object
-from hybridnav.io.metrics.fields import Fields, checked_schema
+from hybridnav.io.metrics.fields import Document
 
 
 @dataclass(frozen=True, slots=True)
-class JobStatus:
+class JobStatus(Document):
     """``job_status.json``: how a job ended (``completed``, ``failed`` or ``crashed``)."""
 
     SCHEMA: ClassVar[str] = "hybridnav.job_status"
@@ -34,16 +32,10 @@ class JobStatus:
         """The document."""
         return {"schema": self.SCHEMA, "schema_version": self.VERSION, **asdict(self)}
 
-    def write(self, path: str | Path) -> Path:
-        """Write the document atomically."""
-        return atomic_write_text(path, json.dumps(self.to_dict(), indent=2) + "\n")
-
     @classmethod
     def read(cls, path: str | Path) -> JobStatus:
         """Read and check a ``job_status.json``."""
-        doc = read_json_object(path)
-        checked_schema(path, doc, cls.SCHEMA, cls.VERSION)
-        f = Fields(doc, path)
+        f = cls.open_fields(path)
         num = f.get("job_num")
         if num is not None and (isinstance(num, bool) or not isinstance(num, int)):
             raise HybridNavError(f"{path}: job_num: must be an integer or null, got {num!r}")

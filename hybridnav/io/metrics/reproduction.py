@@ -6,12 +6,10 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, ClassVar, Self
 
-from hybridnav.io.files import atomic_write_text, read_json_object
 from hybridnav.io.metrics.fields import (
+    Document,
     Fields,
     Provenance,
-    checked_schema,
-    dumps,
     plain_row,
     provenance_of,
 )
@@ -73,7 +71,7 @@ class ScenarioResult:
 
 
 @dataclass(frozen=True, slots=True)
-class Reproduction:
+class Reproduction(Document):
     """``results/paper/metrics.json``: every figure ``hnav reproduce`` measured, the paper's
     beside it, the parts' files and what made it."""
 
@@ -114,16 +112,10 @@ class Reproduction:
             "wall_s": self.wall_s,
         }
 
-    def write(self, path: str | Path) -> Path:
-        """Write the document atomically."""
-        return atomic_write_text(path, dumps(self.to_dict()))
-
     @classmethod
     def read(cls, path: str | Path) -> Self:
         """Read and check a reproduction's ``metrics.json``."""
-        doc = read_json_object(path)
-        checked_schema(path, doc, cls.SCHEMA, cls.VERSION)
-        f = Fields(doc, path)
+        f = cls.open_fields(path)
         scenarios = {}
         for name, run in f.mapping("scenarios").items():
             s = Fields(run, path, f"scenarios.{name}.")

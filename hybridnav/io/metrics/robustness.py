@@ -6,8 +6,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
-from hybridnav.io.files import atomic_write_text, read_json_object
-from hybridnav.io.metrics.fields import Fields, checked_schema, dumps, plain_row
+from hybridnav.io.metrics.fields import Document, plain_row
 
 
 @dataclass(frozen=True, slots=True)
@@ -29,7 +28,7 @@ class RobustnessRow:
 
 
 @dataclass(frozen=True, slots=True)
-class RobustnessDoc:
+class RobustnessDoc(Document):
     """``robustness.json``: the sweep's table, how many seeds, and what it cost."""
 
     SCHEMA: ClassVar[str] = "hybridnav.robustness"
@@ -53,16 +52,10 @@ class RobustnessDoc:
             "table": [asdict(r) for r in self.table],
         }
 
-    def write(self, path: str | Path) -> Path:
-        """Write the document atomically."""
-        return atomic_write_text(path, dumps(self.to_dict()))
-
     @classmethod
     def read(cls, path: str | Path) -> RobustnessDoc:
         """Read and check a ``robustness.json``."""
-        doc = read_json_object(path)
-        checked_schema(path, doc, cls.SCHEMA, cls.VERSION)
-        f = Fields(doc, path)
+        f = cls.open_fields(path)
         return cls(
             seeds=f.integer("seeds"),
             variants=[str(v) for v in f.rows("variants")],

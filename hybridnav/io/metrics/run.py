@@ -7,13 +7,17 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, ClassVar
 
-from hybridnav.io.files import atomic_write_text, read_json_object
-from hybridnav.io.metrics.fields import Fields, Provenance, checked_schema, dumps, provenance_of
+from hybridnav.io.metrics.fields import (
+    Document,
+    Fields,
+    Provenance,
+    provenance_of,
+)
 from hybridnav.runtime.metrics import RunMetrics
 
 
 @dataclass(frozen=True, slots=True)
-class RunDocument:
+class RunDocument(Document):
     """``metrics.json`` of ``hnav run``: the run's figures (:class:`RunMetrics`) and provenance."""
 
     SCHEMA: ClassVar[str] = "hybridnav.run_metrics"
@@ -31,18 +35,11 @@ class RunDocument:
             "provenance": self.provenance,
         }
 
-    def write(self, path: str | Path) -> Path:
-        """Write the document atomically."""
-        return atomic_write_text(path, dumps(self.to_dict()))
-
     @classmethod
     def read(cls, path: str | Path) -> RunDocument:
         """Read and check a run's ``metrics.json``."""
-        doc = read_json_object(path)
-        checked_schema(path, doc, cls.SCHEMA, cls.VERSION)
-        return cls(
-            run_metrics_of(Fields(doc, path)), provenance_of(Fields(doc, path).nested("provenance"))
-        )
+        f = cls.open_fields(path)
+        return cls(run_metrics_of(f), provenance_of(f.nested("provenance")))
 
 
 _RUN_TEXT = ("outcome",)

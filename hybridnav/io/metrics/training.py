@@ -7,12 +7,10 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from hybridnav.errors import HybridNavError
-from hybridnav.io.files import atomic_write_text, read_json_object
 from hybridnav.io.metrics.fields import (
+    Document,
     Fields,
     Provenance,
-    checked_schema,
-    dumps,
     epsilon_key,
     provenance_of,
 )
@@ -87,7 +85,7 @@ class TrialFigures:
 
 
 @dataclass(frozen=True, slots=True)
-class TrainingMetrics:
+class TrainingMetrics(Document):
     """``metrics.json`` of ``hnav train`` and ``hnav eval``: the §3.1 test of every trial.
 
     Attributes:
@@ -178,16 +176,10 @@ class TrainingMetrics:
             "timing": self.timing,
         }
 
-    def write(self, path: str | Path) -> Path:
-        """Write the document atomically."""
-        return atomic_write_text(path, dumps(self.to_dict()))
-
     @classmethod
     def read(cls, path: str | Path) -> TrainingMetrics:
         """Read and check a training ``metrics.json``."""
-        doc = read_json_object(path)
-        checked_schema(path, doc, cls.SCHEMA, cls.VERSION)
-        f = Fields(doc, path)
+        f = cls.open_fields(path)
         per_trial = []
         for i, row in enumerate(f.rows("per_trial")):
             if not isinstance(row, dict):
