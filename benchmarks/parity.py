@@ -49,6 +49,8 @@ Commands = list[tuple[int, WheelSpeeds]]
 
 @dataclass(frozen=True, slots=True)
 class Tolerance:
+    """How far a backend may drive from the kinematic robot on one comparison."""
+
     position_mm: float
     heading_deg: float
     wheel_speed_mm_s: float
