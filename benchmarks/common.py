@@ -48,7 +48,7 @@ class Report:
             "value": None,
             "unit": "",
             "script": Path(sys.argv[0]).name,
-            "argv": sys.argv[1:],
+            "argv": [repository_relative(a) for a in sys.argv[1:]],
             "commit": git_commit(),
             "date_utc": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
             "cpus": os.cpu_count(),
@@ -57,6 +57,18 @@ class Report:
         }
         text = "".join(json.dumps(r) + "\n" for r in [*self.rows, run])
         atomic_write_text(self.out, text)
+
+
+REPOSITORY = Path(__file__).resolve().parents[1]
+
+
+def repository_relative(arg: str) -> str:
+    """A path argument inside the repository as the repository names it (the same record
+    whichever folder the checkout or the shell is in); anything else as it is."""
+    if arg.startswith("-") or "/" not in arg:
+        return arg
+    path = Path(arg).resolve()
+    return path.relative_to(REPOSITORY).as_posix() if path.is_relative_to(REPOSITORY) else arg
 
 
 def add_out_option(parser: argparse.ArgumentParser) -> None:
