@@ -31,12 +31,11 @@ import argparse
 import statistics
 import sys
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import parity
-from common import Report, add_out_option
+from common import REPORT, emit, parse_args
 
 from hybridnav.app.config import node
 from hybridnav.app.robustness import scenario_configs
@@ -53,13 +52,6 @@ from hybridnav.world.files import load_world, resolve_world
 SIMS = ("pybullet", "pybullet_fast", "kinematic")
 SCENARIO = "plain_three_rooms"
 TRIAL_STEPS = 100_000
-
-
-REPORT = Report(None)
-
-
-def emit(name: str, value: float, unit: str, **extra: object) -> None:
-    REPORT.emit(name, value, unit, **extra)
 
 
 def control_loop(sim: str, model: str | None, repeats: int) -> None:
@@ -247,9 +239,7 @@ def main() -> None:
     parser.add_argument("--parity", action="store_true", help="also print the parity rows")
     parser.add_argument("--quick", action="store_true", help="one repeat, short loops")
     parser.add_argument("--train-steps", type=int, help="training steps timed on pybullet (2000)")
-    add_out_option(parser)
-    args = parser.parse_args()
-    REPORT.out = Path(args.out) if args.out else None
+    args = parse_args(parser)
     repeats = 1 if args.quick else args.repeats
     train_steps = args.train_steps or (200 if args.quick else 2000)
     for sim in SIMS:

@@ -13,7 +13,7 @@ import subprocess
 import sys
 import time
 
-from common import Report, add_out_option
+from common import REPORT, emit, parse_args
 
 
 def median_seconds(args: list[str], repeats: int = 15) -> float:
@@ -27,16 +27,15 @@ def median_seconds(args: list[str], repeats: int = 15) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    add_out_option(parser)
-    report = Report(parser.parse_args().out)
+    parse_args(parser)
     python = sys.executable
     for name, args in (
         ("cli.python_startup", [python, "-c", "pass"]),
         ("cli.hnav_help", [python, "-m", "hybridnav", "--help"]),
         ("cli.hnav_worlds_help", [python, "-m", "hybridnav", "worlds", "--help"]),
     ):
-        report.emit(name, median_seconds(args), "s")
-    report.close()
+        emit(name, median_seconds(args), "s")
+    REPORT.close()
 
 
 if __name__ == "__main__":

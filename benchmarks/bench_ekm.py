@@ -23,9 +23,8 @@ import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
-from common import Report, add_out_option
+from common import REPORT, emit, parse_args
 
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.robot.spec import RobotSpec
@@ -37,12 +36,6 @@ from hybridnav.trials.engine import TrialJob, run_trial, run_trials
 from hybridnav.trials.protocol import ProtocolSettings, TrialStreams, training_targets
 from hybridnav.trials.state import start_trial
 from hybridnav.world.files import load_world, resolve_world
-
-REPORT = Report(None)
-
-
-def emit(name: str, value: float, unit: str, **extra: object) -> None:
-    REPORT.emit(name, value, unit, **extra)
 
 
 def arena() -> Arena:
@@ -141,9 +134,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=100_000)
     parser.add_argument("--skip-cold", action="store_true", help="skip the cold-cache runs")
-    add_out_option(parser)
-    args = parser.parse_args()
-    REPORT.out = Path(args.out) if args.out else None
+    args = parse_args(parser)
     for mapping in ("indirect", "direct"):
         single_trial(mapping, args.steps)
     runtime_training(3000)

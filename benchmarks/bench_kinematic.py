@@ -25,7 +25,7 @@ import tempfile
 import time
 
 import numpy as np
-from common import Report, add_out_option
+from common import REPORT, emit, parse_args
 
 from hybridnav.control.avoid import NoAvoider
 from hybridnav.control.classic import ClassicReacher
@@ -106,10 +106,7 @@ def runtime_loop(world_name: str, runs: int) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=2000.0, help="simulated seconds")
-    add_out_option(parser)
-    args = parser.parse_args()
-    report = Report(args.out)
-    emit = report.emit
+    args = parse_args(parser)
     first_step(cold=False)  # fill the cache, if this checkout has never run the kernels
     warm = first_step(cold=False)
     emit("kinematic.numba_import", warm["import_s"], "s")
@@ -122,7 +119,7 @@ def main() -> None:
     ):
         emit(f"kinematic.{world}.{engine}", backend_loop(engine, world, seconds), "x real time")
     emit("runtime.three_rooms.classic_reacher", runtime_loop("three_rooms", 50), "x real time")
-    report.close()
+    REPORT.close()
 
 
 if __name__ == "__main__":

@@ -10,10 +10,9 @@ Prints one JSON object per line.
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
-from common import Report, add_out_option
+from common import REPORT, emit, parse_args
 
 from hybridnav.app.robustness import RobustnessJob, run_one, scenario_configs
 
@@ -25,20 +24,11 @@ SCENARIOS = (
 )
 
 
-REPORT = Report(None)
-
-
-def emit(name: str, value: float, unit: str, **extra: object) -> None:
-    REPORT.emit(name, value, unit, **extra)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--model", help="a trained ekm.h5; default: the classic reacher")
     parser.add_argument("--seeds", type=int, default=10)
-    add_out_option(parser)
-    args = parser.parse_args()
-    REPORT.out = Path(args.out) if args.out else None
+    args = parse_args(parser)
     overrides = [f"model={args.model}"] if args.model else ["reacher=classic"]
     configs = scenario_configs(SCENARIOS, overrides)
     reacher = "ekm" if args.model else "classic"

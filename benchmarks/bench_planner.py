@@ -14,9 +14,8 @@ import argparse
 import statistics
 import time
 from collections.abc import Callable
-from pathlib import Path
 
-from common import Report, add_out_option
+from common import REPORT, parse_args
 
 from hybridnav.plan import cells, grid, workspace
 from hybridnav.plan.cells import CellsPlanner
@@ -24,8 +23,6 @@ from hybridnav.plan.grid import GridPlanner, shortest_path_length_m
 from hybridnav.protocols import Planner
 from hybridnav.world.files import load_world, resolve_world
 from hybridnav.world.model import World, WorldChange
-
-REPORT = Report(None)
 
 
 def emit(name: str, timings_s: list[float]) -> None:
@@ -75,9 +72,7 @@ def bench(label: str, planner: Planner, world: World, repeats: int) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--repeats", type=int, default=200, help="timed calls per figure")
-    add_out_option(parser)
-    args = parser.parse_args()
-    REPORT.out = Path(args.out) if args.out else None
+    args = parse_args(parser)
     rooms = load_world(resolve_world("three_rooms"))
     closed = rooms.apply(WorldChange(0, "close", "lower"))
     t0 = time.perf_counter()

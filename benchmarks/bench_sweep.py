@@ -25,13 +25,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from common import Report, add_out_option
-
-REPORT = Report(None)
-
-
-def emit(name: str, value: float, unit: str, **extra: object) -> None:
-    REPORT.emit(name, value, unit, **extra)
+from common import REPORT, emit, parse_args
 
 
 def sweep(where: Path, name: str, args: argparse.Namespace, *extra: str) -> float:
@@ -66,9 +60,7 @@ def main() -> None:
     parser.add_argument("--train-steps", type=int, default=200_000)
     parser.add_argument("--trials", type=int, default=2)
     parser.add_argument("--oversubscribed", action="store_true")
-    add_out_option(parser)
-    args = parser.parse_args()
-    REPORT.out = Path(args.out) if args.out else None
+    args = parse_args(parser)
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     common = {"jobs": 4, "trials": args.trials, "train_steps": args.train_steps, "cores": cores}
     with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:

@@ -71,6 +71,19 @@ def repository_relative(arg: str) -> str:
     return path.relative_to(REPOSITORY).as_posix() if path.is_relative_to(REPOSITORY) else arg
 
 
-def add_out_option(parser: argparse.ArgumentParser) -> None:
-    """``--out FILE``: also write the figures there (``results/benchmarks/<script>.jsonl``)."""
+REPORT = Report(None)
+"""This process's figures (a benchmark script runs in a process of its own)."""
+
+
+def emit(name: str, value: float | None, unit: str, **extra: Any) -> dict[str, Any]:
+    """Print (and keep) one figure in :data:`REPORT`."""
+    return REPORT.emit(name, value, unit, **extra)
+
+
+def parse_args(parser: argparse.ArgumentParser) -> argparse.Namespace:
+    """``parser``'s arguments, with ``--out FILE`` added: :data:`REPORT` also writes its lines
+    there (``results/benchmarks/<script>.jsonl``) when it is closed."""
     parser.add_argument("--out", help="also write the JSON lines to this file")
+    args = parser.parse_args()
+    REPORT.out = Path(args.out) if args.out else None
+    return args

@@ -18,7 +18,7 @@ import time
 from dataclasses import replace
 from typing import Any
 
-from common import Report, add_out_option
+from common import REPORT, parse_args
 
 from hybridnav.control.ekm import EkmSettings
 from hybridnav.robot.spec import RobotSpec
@@ -100,16 +100,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=100_000)
     parser.add_argument("--only", nargs="*", default=None, help="variants whose name contains any")
-    add_out_option(parser)
-    args = parser.parse_args()
-    report = Report(args.out)
+    args = parse_args(parser)
     rows = []
     for name, ekm, protocol in VARIANTS:
         if args.only and not any(o in name for o in args.only):
             continue
         row = measure(name, ekm, protocol, args.steps)
         rows.append(row)
-        report.row({"name": f"departure.{name}", "value": row["E_mm"], "unit": "mm", **row})
+        REPORT.row({"name": f"departure.{name}", "value": row["E_mm"], "unit": "mm", **row})
     print(
         "\n| variant | E [mm] | median E | P(5 mm) | P(25 mm) | T(25 mm) [steps/m] | ÷ oracle | capped | max d_i [m] |"
     )
@@ -129,7 +127,7 @@ def main() -> None:
             )
         ]
         print(f"| {r['variant']} | " + " | ".join("—" if c is None else f"{c:g}" for c in cells) + " |")  # fmt: skip
-    report.close()
+    REPORT.close()
 
 
 if __name__ == "__main__":
