@@ -177,12 +177,9 @@ def reproduce(ctx: typer.Context) -> None:
     started = time.perf_counter()
     with user_errors():
         from hybridnav.app.config import compose
-        from hybridnav.app.overrides import check_overrides
         from hybridnav.app.reproduce import reproduce as reproduce_paper
 
-        args = list(ctx.args)
-        check_overrides("reproduce", args)  # a typo is one line, whichever Hydra error it is
-        cfg = compose("reproduce", args)
+        cfg = compose("reproduce", list(ctx.args))  # a typo is one line (compose checks it)
         written = reproduce_paper(cfg, started)
     report = next(p for p in written if p.name == "REPORT.md")
     typer.echo(f"wrote {len(written)} files into {report.parent}; the report: {report}")
