@@ -640,38 +640,40 @@ def slots(args: list[str], opts: dict[str, str]) -> str:
     return table(["slot", "conf options", "plugins", "entry-point group"], rows)
 
 
-@renderer("attr", lambda a, o: [a[0].split(":")[0].replace(".", "/") + ".py"])
+def code_object(ref: str) -> Any:
+    """The object ``MODULE:NAME`` names (``NAME`` may be dotted: ``Class.attribute``)."""
+    import importlib
+
+    module, _, name = ref.partition(":")
+    x: Any = importlib.import_module(module)
+    for part in name.split("."):
+        x = getattr(x, part)
+    return x
+
+
+def code_source(args: list[str], opts: dict[str, str]) -> list[str]:
+    """The module file a ``MODULE:NAME`` block is rendered from."""
+    return [args[0].split(":")[0].replace(".", "/") + ".py"]
+
+
+@renderer("attr", code_source)
 def attr(args: list[str], opts: dict[str, str]) -> str:
     """A constant of the code: ``attr MODULE:NAME [fmt=SPEC]``."""
-    import importlib
-
-    module, _, name = args[0].partition(":")
-    x: Any = importlib.import_module(module)
-    for part in name.split("."):
-        x = getattr(x, part)
-    return number(x, opts.get("fmt", ""))
+    return number(code_object(args[0]), opts.get("fmt", ""))
 
 
-@renderer("labels", lambda a, o: [a[0].split(":")[0].replace(".", "/") + ".py"])
+@renderer("labels", code_source)
 def labels(args: list[str], opts: dict[str, str]) -> str:
     """A list constant of the code as ``0 first, 1 second, ...``: ``labels MODULE:NAME``."""
-    import importlib
-
-    module, _, name = args[0].partition(":")
-    names = getattr(importlib.import_module(module), name)
-    return ", ".join(f"{i} {label}" for i, label in enumerate(names))
+    return ", ".join(f"{i} {label}" for i, label in enumerate(code_object(args[0])))
 
 
-@renderer("signature", lambda a, o: [a[0].split(":")[0].replace(".", "/") + ".py"])
+@renderer("signature", code_source)
 def signature(args: list[str], opts: dict[str, str]) -> str:
     """A callable's keyword parameters and their defaults: ``signature MODULE:NAME``."""
-    import importlib
     import inspect
 
-    module, _, name = args[0].partition(":")
-    x: Any = importlib.import_module(module)
-    for part in name.split("."):
-        x = getattr(x, part)
+    x = code_object(args[0])
     rows = []
     for p in inspect.signature(x).parameters.values():
         if p.name == "self" or p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
