@@ -142,14 +142,16 @@ _WITH_MODEL = "a trained map runs (and trains on) with the settings it was train
 
 
 def refuse_unused(verb: str, args: Sequence[str]) -> None:
-    """Refuse an override the verb would compose and then not use, in one line saying why.
+    """Refuse an override the verb would compose (or append) and then not use, in one line.
 
-    A config key the verb does not compose at all is Hydra's error (:func:`check_overrides`);
-    these are the ones it composes but ignores: in ``hnav run``, the reacher's settings next
-    to ``model=`` (the model file's own apply); in ``hnav train``, the untrained map's seed.
+    A key the verb does not compose at all is Hydra's error (:func:`check_overrides`); refused
+    here: a group the verb does not compose (``hnav train avoider=...``, also with ``+``), a
+    key of :data:`UNUSED`, a runtime rule beside the periods in ``hnav train`` and ``hnav
+    eval``, and the reacher's settings beside a trained map (whose own settings apply).
     """
     keys = [a.split("=", 1)[0].lstrip("+~") for a in args if "=" in a and not a.startswith("-")]
     used = VERB_GROUPS.get(verb)
+    model_key = {"run": "model", "train": "init_model"}.get(verb)
     for key in keys:
         group = key.split(".")[0].split("/")[0]
         if used is not None and group in GROUPS and group not in used:
@@ -159,18 +161,13 @@ def refuse_unused(verb: str, args: Sequence[str]) -> None:
         why = UNUSED.get(verb, {}).get(key)
         if why is not None:
             raise HybridNavError(f"override {key}: not used by hnav {verb}: {why}")
-    if verb in ("train", "eval"):
-        for key in keys:
-            if key.startswith("runtime.") and key not in _PERIODS:
-                raise HybridNavError(
-                    f"override {key}: not used by hnav {verb}: the §3.1 protocol takes the "
-                    "module periods from runtime: and its own rules from protocol:"
-                )
-    model_key = {"run": "model", "train": "init_model"}.get(verb)
-    if model_key in keys:
-        for key in keys:
-            if key.startswith("reacher.") and key != "reacher.name":
-                raise HybridNavError(f"override {key}: not used with {model_key}=: {_WITH_MODEL}")
+        if verb in ("train", "eval") and key.startswith("runtime.") and key not in _PERIODS:
+            raise HybridNavError(
+                f"override {key}: not used by hnav {verb}: the §3.1 protocol takes the "
+                "module periods from runtime: and its own rules from protocol:"
+            )
+        if model_key in keys and key.startswith("reacher.") and key != "reacher.name":
+            raise HybridNavError(f"override {key}: not used with {model_key}=: {_WITH_MODEL}")
 
 
 def check_overrides(verb: str, args: list[str]) -> None:
