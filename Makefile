@@ -2,7 +2,7 @@
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: help demo test test-full lint layers type format bench bench-all results-pybullet clean docs
+.PHONY: help demo test test-full cluster cluster-venv lint layers type format bench bench-all results-pybullet clean docs
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-10s %s\n", $$1, $$2}'
@@ -15,6 +15,15 @@ test:  ## editable install with the dev extra, then the whole test suite but the
 
 test-full:  ## every test, paper-scale ones included
 	$(BIN)/pytest
+
+# hydra-ray-launcher pins cloudpickle<3, so the launchers get a venv of their own;
+# HNAV_REQUIRE_CLUSTER=1 turns a missing launcher's skip into a failure
+cluster:  ## the Ray and submitit-local sweeps of docs/sweeps.md, in a venv of their own (.venv-cluster)
+	test -x .venv-cluster/bin/pytest || $(MAKE) cluster-venv
+	HNAV_REQUIRE_CLUSTER=1 .venv-cluster/bin/pytest -m cluster -rs tests/app/test_cluster.py
+
+cluster-venv:  ## just make .venv-cluster (CI makes it while the main tests run)
+	python3 -m venv .venv-cluster && .venv-cluster/bin/pip install -q --no-compile -e ".[ray,slurm,test]"
 
 type:  ## mypy strict on hybridnav/
 	$(BIN)/mypy
@@ -44,6 +53,6 @@ docs:  ## build the documentation site into site/ (mkdocs build --strict), insta
 	$(BIN)/python -c "import material, mkdocstrings_handlers.python" 2>/dev/null || $(BIN)/pip install -q "mkdocs-material>=9.5" "mkdocstrings[python]>=0.26"
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
-clean:  ## remove the venv, caches and results (but the committed paper, benchmarks, pybullet)
-	rm -rf $(VENV) .pytest_cache .ruff_cache build dist
+clean:  ## remove the venvs, caches and results (but the committed paper, benchmarks, pybullet)
+	rm -rf $(VENV) .venv-cluster .pytest_cache .ruff_cache build dist
 	find results -mindepth 1 -maxdepth 1 ! -name paper ! -name benchmarks ! -name pybullet -exec rm -rf {} + 2>/dev/null || true

@@ -18,6 +18,9 @@ hydra:
   job:
     chdir: false
     name: ${task_name}
+  # hnav claims the folder before Hydra starts (hybridnav.app.config.claim_output_folder),
+  # adding -2, -3... to a name another run holds: two runs started in the same second get
+  # a folder each
   run:
     dir: results/${task_name}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

@@ -8,7 +8,8 @@ defaults:
   - override hydra/hydra_logging: none
 
 task_name: plan
-start: null               # [x, y] or [x, y, heading] to plan from; null: the world's start
+start: null               # [x, y] or [x, y, heading_rad] to plan from; null: the world's start
+goal_m: null              # [x, y] to plan to; null: the world's goal
 draw: null                # an image (.png, .pdf, .svg) of the checkpoints over the world
 
 hydra:

@@ -15,5 +15,7 @@ defaults:
 task_name: run
 seed: 0
 horizon_ms: 120000        # the run times out after this much simulated time
+start: null               # [x, y] or [x, y, heading_rad] to start from; null: the world's start
+goal_m: null              # [x, y] to drive to; null: the world's goal
 model: null               # a trained map (an ekm.h5, its run folder or a kept model's name) for reacher=ekm
 model_trial: null         # which trial of the model file; null: the one with the lowest final E

@@ -26,3 +26,20 @@ def drop_stale_cache(module_file: str, sources: list[Path]) -> None:
         stamp.write_text(digest)
     except OSError:
         pass  # a read-only install: numba caches elsewhere, and its sources never change
+
+
+def needs_compiling(*dispatchers: object) -> bool:
+    """Whether any of these ``njit(cache=True)`` functions has no machine code cached yet, so
+    its first call compiles (seconds): worth a word before a progress bar that would sit at 0.
+
+    Reads numba's cache index path, which numba keeps private; if that ever moves, the answer
+    is False (no note), never an error.
+    """
+    for dispatcher in dispatchers:
+        try:
+            index = Path(dispatcher._cache._cache_file._index_path)  # type: ignore[attr-defined]
+        except AttributeError:
+            return False
+        if not index.is_file():
+            return True
+    return False

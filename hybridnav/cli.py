@@ -13,7 +13,7 @@ from typing import Annotated
 
 import typer
 
-from hybridnav.errors import EXIT_USER_ERROR, HybridNavError, user_errors
+from hybridnav.errors import EXIT_USER_ERROR, HybridNavError, interrupts, user_errors
 from hybridnav.resources import data_dir
 
 app = typer.Typer(
@@ -24,49 +24,61 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
+
+
+def _version(value: bool) -> None:
+    if value:
+        from hybridnav import __version__
+        from hybridnav.io.provenance import git_commit
+
+        typer.echo(f"hnav {__version__} (commit {git_commit()})")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="Print version and commit; exit."
+        ),
+    ] = False,
+) -> None:
+    """The options before the verb (the app's help is the Typer's)."""
+
+
 worlds_app = typer.Typer(help="List, validate and draw world files.", no_args_is_help=True)
 app.add_typer(worlds_app, name="worlds")
 
 _HYDRA = {"allow_extra_args": True, "ignore_unknown_options": True, "help_option_names": []}
 
 
+# The Hydra verbs' docstrings are their summaries; `hnav VERB --help` adds examples, outputs
+# and the config groups and settings from conf/ (hybridnav.app.verb_help).
+
+
 @app.command(context_settings=_HYDRA)
 def run(ctx: typer.Context) -> None:
-    """Drive the robot through a world and write trajectory.h5.
-
-    Extra arguments are Hydra overrides, e.g. world=three_rooms seed=3 reacher=classic;
-    add -m to sweep, --cfg job to print the composed config, --help for Hydra's help.
-    """
-    _forward("run", ctx.args)
+    """Drive the robot through a world and write trajectory.h5 and metrics.json."""
+    _forward("run", ctx)
 
 
 @app.command(context_settings=_HYDRA)
 def plan(ctx: typer.Context) -> None:
-    """Print the planner's checkpoints from the world's start to its goal; exit 3 if none.
-
-    Extra arguments are Hydra overrides, e.g. world=three_rooms_changing planner=grid
-    draw=plan.png start=[0.3,0.2].
-    """
-    _forward("plan", ctx.args)
+    """Print the planner's checkpoints from the start to the goal; exit 3 if there is no way."""
+    _forward("plan", ctx)
 
 
 @app.command(context_settings=_HYDRA)
 def train(ctx: typer.Context) -> None:
-    """Train EKM target reachers with the paper's §3.1 protocol; write ekm.h5 and metrics.json.
-
-    Extra arguments are Hydra overrides, e.g. reacher.mapping=direct protocol=smoke seed=1
-    init_model=PATH resume=RUN_DIR; add -m to sweep (e.g. -m reacher.mapping=indirect,direct).
-    """
-    _forward("train", ctx.args)
+    """Train EKM target reachers with the paper's §3.1 protocol; write ekm.h5 and metrics.json."""
+    _forward("train", ctx)
 
 
 @app.command("eval", context_settings=_HYDRA)
 def eval_(ctx: typer.Context) -> None:
-    """Test a trained model with the §3.1 protocol (and the oracle); write metrics.json.
-
-    Extra arguments are Hydra overrides: model=PATH is required, e.g. model=results/.../ekm.h5.
-    """
-    _forward("eval", ctx.args)
+    """Test a trained model with the §3.1 protocol (and the oracle); write metrics.json."""
+    _forward("eval", ctx)
 
 
 @app.command()
@@ -100,12 +112,16 @@ def replay(
         ),
     ] = None,
     animate: Annotated[
-        bool, typer.Option("--animate", help="Also write an animation of the run.")
+        bool, typer.Option("--animate", help="Also write an animation of the run (a GIF).")
     ] = False,
     video: Annotated[
-        str, typer.Option(help="Animation format: gif (always available) or mp4 (needs ffmpeg).")
-    ] = "gif",
-    fps: Annotated[int, typer.Option(help="Animation frames per second.")] = 20,
+        str | None,
+        typer.Option(
+            help="Write the animation in this format: gif, or mp4 (needs ffmpeg); implies "
+            "--animate."
+        ),
+    ] = None,
+    fps: Annotated[int, typer.Option(help="Animation frames per second.", min=1)] = 20,
 ) -> None:
     """Draw a run like the paper's Figs. 7-9 (PNG and PDF), and optionally animate it."""
     with user_errors():
@@ -113,14 +129,15 @@ def replay(
         from hybridnav.plots.animation import animate_run
         from hybridnav.plots.run import save_run_figure
 
+        if video is not None and video not in ("gif", "mp4"):
+            raise HybridNavError(f"--video: must be gif or mp4, got {video!r}")
         record = read_trajectory(trajectory)
         target = out or trajectory.parent
         stem = trajectory.stem.replace("trajectory", "replay") or "replay"
         written = save_run_figure(record, target / stem)
-        if animate:
-            if video not in ("gif", "mp4"):
-                raise HybridNavError(f"--video: must be gif or mp4, got {video!r}")
-            written.append(animate_run(record, target / f"{stem}.{video}", fps=fps))
+        if animate or video is not None:
+            suffix = video or "gif"
+            written.append(animate_run(record, target / f"{stem}.{suffix}", fps=fps))
     for path in written:
         typer.echo(f"wrote {path}")
 
@@ -131,14 +148,14 @@ _SCENARIOS = "plain_three_rooms,fig7_static_obstacle,fig8_moving_obstacle,fig9_c
 @app.command(context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
 def robustness(
     ctx: typer.Context,
-    seeds: Annotated[int, typer.Option(help="Seeds per scenario and variant.")] = 20,
+    seeds: Annotated[int, typer.Option(help="Seeds per scenario and variant.", min=1)] = 20,
     scenarios: Annotated[
         str, typer.Option(help="Comma-separated experiment names (conf/experiment).")
     ] = _SCENARIOS,
     variants: Annotated[
         str, typer.Option(help="nominal (the world as shipped), randomised, or both.")
     ] = "nominal,randomised",
-    workers: Annotated[int, typer.Option(help="Processes; 0: one per core.")] = 0,
+    workers: Annotated[int, typer.Option(help="Processes; 0: one per core.", min=0)] = 0,
     out: Annotated[
         Path | None, typer.Option("--out", "-o", help="Folder; default results/robustness/<time>.")
     ] = None,
@@ -151,17 +168,25 @@ def robustness(
     import os
     import time
 
-    with user_errors():
+    with interrupts("no table was written; hnav robustness starts over"), user_errors():
+        from hybridnav.app.config import fresh_folder
         from hybridnav.app.robustness import run_sweep, scenario_configs
 
         names = [n.strip() for n in scenarios.split(",") if n.strip()]
         configs = scenario_configs(names, list(ctx.args))
-        target = out or Path("results/robustness") / time.strftime("%Y-%m-%d_%H-%M-%S")
+        stamp = time.strftime("%Y-%m-%d_%H-%M-%S")
+        target = out or fresh_folder(Path("results/robustness") / stamp)
         n_workers = workers if workers > 0 else os.cpu_count() or 1
         kinds = [v.strip() for v in variants.split(",") if v.strip()]
         written = run_sweep(configs, seeds, kinds, n_workers, target)
     for path in written:
         typer.echo(f"wrote {path}")
+
+
+_REPRODUCE_KEPT = (
+    "the report, metrics and figures there before are as they were (each file is replaced only "
+    "by a whole new one); hnav reproduce starts over"
+)
 
 
 @app.command(context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
@@ -175,7 +200,7 @@ def reproduce(ctx: typer.Context) -> None:
     import time
 
     started = time.perf_counter()
-    with user_errors():
+    with interrupts(_REPRODUCE_KEPT), user_errors():
         from hybridnav.app.config import compose
         from hybridnav.app.reproduce import reproduce as reproduce_paper
 
@@ -248,25 +273,43 @@ def report(
         typer.echo(f"wrote {path}")
 
 
-def _forward(verb: str, args: list[str]) -> None:
+def _forward(verb: str, ctx: typer.Context) -> None:
+    args = list(ctx.args)
+    if "--help" in args or "-h" in args:
+        from hybridnav.app.verb_help import verb_help
+
+        typer.echo(verb_help(verb, ctx.command.help or ""))
+        return
     import hydra
 
     from hybridnav.app import jobs
+    from hybridnav.app.config import claim_output_folder
     from hybridnav.app.overrides import check_overrides, use_plugin_confs
 
     use_plugin_confs()  # the hybridnav.conf entry points' conf/ folders join the search path
     with user_errors():
         check_overrides(verb, args)
+        args = claim_output_folder(verb, args)  # two runs in one second: a folder each
 
     from hybridnav.app.sweeps import supervise
 
     main = hydra.main(version_base="1.3", config_path=str(data_dir("conf")), config_name=verb)
     saved, sys.argv = sys.argv, [f"hnav {verb}", *args]  # hydra reads sys.argv (hydra#1964)
     try:
-        with supervise():  # a sweep: progress, every job's failure, one summary, exit 2 or 1
+        # a sweep: progress, every job's failure, one summary, exit 2 or 1; Ctrl-C: one line
+        with interrupts(_nothing_final(args)), supervise():
             main(jobs.JOBS[verb])()
     finally:
         sys.argv = saved
+
+
+def _nothing_final(args: list[str]) -> str:
+    """What Ctrl-C before a job has begun leaves: nothing final, in the folder if known."""
+    folders = [
+        a.split("=", 1)[1] for a in args if a.startswith(("hydra.run.dir=", "hydra.sweep.dir="))
+    ]
+    where = f" in {folders[-1]}" if folders else ""
+    return f"nothing final was written{where} (the job had not begun)"
 
 
 @worlds_app.command("list")
@@ -319,4 +362,10 @@ def worlds_show(
 
 def main() -> None:
     """Entry point of the ``hnav`` console script."""
+    import signal
+
+    if hasattr(signal, "SIGPIPE"):
+        # `hnav ... | head -1`: end quietly when the reader goes, as cat and grep do (exit 141)
+        # instead of a BrokenPipeError traceback; result files are whole before any is named
+        signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     app()

@@ -17,10 +17,48 @@ from contextlib import contextmanager
 EXIT_USER_ERROR = 2
 EXIT_UNREACHABLE = 3
 """Exit code of `hnav plan` and `hnav run` when the planner finds no way to the goal."""
+EXIT_WRITE_ERROR = 4
+"""Exit code when a result cannot be written (a full disk, no permission, a vanished folder)."""
+EXIT_INTERRUPTED = 130
+"""Exit code after Ctrl-C (128 + SIGINT, as shells report it)."""
+EXIT_BROKEN_PIPE = 141
+"""Exit code when the reader of stdout went away (128 + SIGPIPE, as ``cat`` exits)."""
 
 
 class HybridNavError(Exception):
     """Bad input from the user: a message that names the file and field at fault."""
+
+    exit_code = EXIT_USER_ERROR
+
+
+class WriteError(HybridNavError):
+    """A result file that cannot be written: the message names the file and the OS error.
+
+    Nothing is published under the file's final name, and files written before stay as they
+    were (every write goes to a temporary file first, then is renamed into place).
+    """
+
+    exit_code = EXIT_WRITE_ERROR
+
+
+class Interrupted(BaseException):
+    """Ctrl-C, carrying what was kept and how to continue, for :func:`interrupts` to print.
+
+    A ``BaseException``, as ``KeyboardInterrupt`` is, so no ``except Exception`` swallows it.
+    """
+
+
+@contextmanager
+def interrupts(nothing_kept: str = "nothing was written under a final name") -> Iterator[None]:
+    """Turn Ctrl-C into one line on stderr (what was kept) and exit code 130, no traceback."""
+    try:
+        yield
+    except Interrupted as err:
+        print(f"\nhnav: interrupted: {err}", file=sys.stderr)
+        raise SystemExit(EXIT_INTERRUPTED) from None
+    except KeyboardInterrupt:
+        print(f"\nhnav: interrupted: {nothing_kept}", file=sys.stderr)
+        raise SystemExit(EXIT_INTERRUPTED) from None
 
 
 def closest(name: str, choices: Iterable[str]) -> str:
@@ -31,13 +69,14 @@ def closest(name: str, choices: Iterable[str]) -> str:
 
 @contextmanager
 def user_errors() -> Iterator[None]:
-    """Print a :class:`HybridNavError` as one line on stderr and exit with code 2."""
+    """Print a :class:`HybridNavError` as one line on stderr and exit with its code (2, or 4
+    for a :class:`WriteError`)."""
     try:
         yield
     except HybridNavError as err:
         message = " ".join(str(err).split())
         print(f"hnav: error: {message}", file=sys.stderr)
-        raise SystemExit(EXIT_USER_ERROR) from None
+        raise SystemExit(err.exit_code) from None
 
 
 def check_number(

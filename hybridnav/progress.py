@@ -47,8 +47,15 @@ def plain() -> bool:
     return not (hasattr(sys.stdout, "isatty") and sys.stdout.isatty())
 
 
+JOB_LABEL_ENV = "HNAV_JOB_LABEL"
+"""Set by a sweep job (``job 3``): its lines start with ``[job 3]``, in its workers too."""
+
+
 def report(key: str, completed: int, total: int, line: str | None = None) -> None:
     """Tell the open display (or print ``line``) that ``key`` has done ``completed``/``total``."""
+    label = os.environ.get(JOB_LABEL_ENV)
+    if label and line is not None:
+        line = f"[{label}] {line}"
     item = Report(key, int(completed), int(total), line)
     sink = _sink
     if sink is None:
@@ -125,22 +132,29 @@ class _Display:
 
         self.progress.start()
         self.queue = multiprocessing.get_context("spawn").Queue()
-        self._thread = threading.Thread(target=self._drain, daemon=True)
+        self._thread = threading.Thread(target=_drain, args=(self.queue, self), daemon=True)
         self._thread.start()
 
-    def _drain(self) -> None:
-        while True:
-            item = self.queue.get()
-            if item is _STOP:
-                return
-            self(item)
-
     def stop(self) -> None:
-        if self._thread is not None:
-            self.queue.put(_STOP)
-            self._thread.join(timeout=5)
+        _stop_draining(self.queue, self._thread)
         self.progress.stop()
-        self.queue.close()
+
+
+def _drain(queue: Any, show: Callable[[Report], None]) -> None:
+    """Show the workers' reports in this process until :data:`_STOP`."""
+    while True:
+        item = queue.get()
+        if item is _STOP:
+            return
+        show(item)
+
+
+def _stop_draining(queue: Any, thread: threading.Thread | None) -> None:
+    if thread is not None:
+        queue.put(_STOP)
+        thread.join(timeout=5)
+    if queue is not None:
+        queue.close()
 
 
 def _note(key: str, line: str) -> str:
@@ -150,20 +164,31 @@ def _note(key: str, line: str) -> str:
 
 
 class _Plain:
-    """No display: each report's line, printed as it comes (worker lines too)."""
+    """No display: each report's line, printed as it comes.
+
+    Workers' lines come over a queue and this process prints them all, one whole line per
+    write: processes writing to one pipe themselves can run their lines together.
+    """
 
     def __init__(self) -> None:
-        self.queue: Any = None  # workers print for themselves: their stdout is ours
+        self.queue: Any = None
+        self._thread: threading.Thread | None = None
 
     def __call__(self, item: Report) -> None:
         if item.line is not None:
-            print(item.line, flush=True)
+            with _lock:
+                sys.stdout.write(f"{item.line}\n")
+                sys.stdout.flush()
 
     def start(self) -> None:
-        return
+        import multiprocessing
+
+        self.queue = multiprocessing.get_context("spawn").Queue()
+        self._thread = threading.Thread(target=_drain, args=(self.queue, self), daemon=True)
+        self._thread.start()
 
     def stop(self) -> None:
-        return
+        _stop_draining(self.queue, self._thread)
 
 
 @contextmanager

@@ -23,6 +23,11 @@ def parallel_map(
     Hydra's threads can hang.  ``fn`` must be a module-level function.  Workers report to
     this process's progress display; ``on_result(k)`` is called here with the number of
     results so far, as they come (in order).
+
+    An exception in a worker is raised here, as it was raised there (a
+    :class:`~hybridnav.errors.HybridNavError` keeps its message and class, so it still ends
+    the command as one line); the items not yet started are dropped, and those running are
+    waited for, so no process outlives the call.
     """
     from hybridnav.progress import attach_worker, worker_sink
 
@@ -39,8 +44,14 @@ def parallel_map(
         initializer=attach_worker,
         initargs=(worker_sink(),),
     ) as pool:
-        for result in pool.map(fn, items):
-            results.append(result)
-            if on_result is not None:
-                on_result(len(results))
+        try:
+            for result in pool.map(fn, items):
+                results.append(result)
+                if on_result is not None:
+                    on_result(len(results))
+        except BaseException:
+            # the result is lost anyway: do not start the rest (a full disk would fail each
+            # of them in turn, after its whole training)
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
     return results

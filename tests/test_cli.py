@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -74,12 +75,41 @@ def test_worlds_show_draws_a_png(tmp_path: Path) -> None:
     ],
 )
 def test_run_bad_input_is_one_line_and_exit_2(tmp_path: Path, override: str, message: str) -> None:
+    # the folder holds an earlier run's results and a file of the user's: a refused run leaves
+    # every one of them as it was -- names, bytes and modification times -- and adds no result
+    earlier = tmp_path / "results" / "run" / "2020-01-01_00-00-00"
+    (earlier / ".hydra").mkdir(parents=True)
+    files = {
+        earlier / "trajectory.h5": b"\x89HDF\r\n\x1a\n an earlier run's trajectory",
+        earlier / "metrics.json": b'{"outcome": "reached"}\n',
+        earlier / "job_status.json": b'{"status": "completed"}\n',
+        earlier / "run.log": b"an earlier run's log\n",
+        earlier / ".hydra" / "config.yaml": b"world: three_rooms\n",
+        tmp_path / "notes.txt": b"the user's own file\n",
+    }
+    for path, data in files.items():
+        path.write_bytes(data)
+        os.utime(path, ns=(1_577_836_800_000_000_000,) * 2)  # 2020: a rewrite shows
+
+    def snapshot() -> dict[str, tuple[bytes, int]]:
+        return {
+            p.relative_to(tmp_path).as_posix(): (p.read_bytes(), p.stat().st_mtime_ns)
+            for p in tmp_path.rglob("*")
+            if p.is_file()
+        }
+
+    before = snapshot()
+    assert len(before) == len(files)
     result = hnav("run", override, cwd=tmp_path)
     assert result.returncode == 2, result.stderr
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1, result.stderr
     assert message in lines[0]
-    assert not (tmp_path / "results").exists() or not list((tmp_path / "results").rglob("*.h5"))
+    after = snapshot()
+    touched = sorted(name for name, kept in before.items() if after.get(name) != kept)
+    assert touched == [], f"the refused run changed or removed {touched}"
+    added = sorted(set(after) - set(before))
+    assert not [n for n in added if n.endswith((".h5", "metrics.json"))], added
 
 
 def test_run_writes_a_trajectory_and_prints_its_path(tmp_path: Path) -> None:

@@ -3,7 +3,12 @@
 from __future__ import annotations
 
 import logging
+import os
+import re
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -63,3 +68,82 @@ def test_a_note_drops_the_key_the_bar_shows() -> None:
         "step 10/20  E = 2 mm"
     )
     assert progress._note("k", "warning: something") == "warning: something"
+
+
+def _chatty(job: tuple[int, float, float]) -> int:
+    """Lines from one worker as fast as it can, from ``start`` to ``end`` (wall clock), so
+    the workers' lines overlap in time as parallel trials' do."""
+    worker, start, end = job
+    while time.time() < start:
+        time.sleep(0.01)
+    step = 0
+    while time.time() < end:
+        progress.report(f"trial {worker}", step, 1, f"indirect trial {worker}: E = {step} mm")
+        step += 1
+    return step
+
+
+def test_plain_lines_from_parallel_workers_never_run_together() -> None:
+    code = (
+        "import time\n"
+        "from hybridnav import progress\n"
+        "from hybridnav.workers import parallel_map\n"
+        "from test_progress import _chatty\n"
+        "t = time.time() + 4.0  # both workers are up by then\n"
+        "with progress.progress_display():\n"
+        "    print(sum(parallel_map(_chatty, [(0, t, t + 0.5), (1, t, t + 0.5)], workers=2)))\n"
+    )
+    here = Path(__file__).parent
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=here,
+        env={**os.environ, "HNAV_PLAIN": "1", "PYTHONPATH": str(here)},
+        timeout=120,
+    ).stdout
+    *lines, total = out.splitlines()
+    re_line = re.compile(r"indirect trial [01]: E = \d+ mm")
+    assert len(lines) == int(total) > 1000
+    assert all(re_line.fullmatch(line) for line in lines), [
+        line for line in lines if not re_line.fullmatch(line)
+    ][:3]
+
+
+def test_a_sweep_jobs_lines_carry_its_label(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setenv(progress.JOB_LABEL_ENV, "job 3")
+    progress.report("indirect trial 0", 1, 2, "indirect trial 0: E = 3.1 mm")
+    assert capsys.readouterr().out == "[job 3] indirect trial 0: E = 3.1 mm\n"
+
+
+def test_a_first_run_says_numba_is_compiling(tmp_path: Path) -> None:
+    from hybridnav._numba_cache import needs_compiling
+
+    class Dispatcher:
+        class _cache:
+            class _cache_file:
+                _index_path = str(tmp_path / "kernel.nbi")
+
+    assert needs_compiling(Dispatcher())
+    (tmp_path / "kernel.nbi").write_bytes(b"")
+    assert not needs_compiling(Dispatcher())
+    assert not needs_compiling(object())  # numba moved its cache: no note, no error
+
+
+def test_training_announces_the_compile_on_a_first_run(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from hybridnav.app import training
+    from hybridnav.control.ekm import EkmSettings
+    from hybridnav.trials.compiled import CompiledKinematic
+    from hybridnav.trials.protocol import ProtocolSettings
+
+    testbed = CompiledKinematic.__new__(CompiledKinematic)
+    for cold in (True, False):
+        monkeypatch.setattr(CompiledKinematic, "compiles_first", staticmethod(lambda c=cold: c))
+        training._announce(testbed, ProtocolSettings(), EkmSettings(), None)
+        said = capsys.readouterr().out
+        assert ("numba compiles the training kernels" in said) is cold

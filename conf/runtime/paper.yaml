@@ -9,3 +9,4 @@ checkpoint_step_cap: 0             # give up an intermediate checkpoint after th
 no_progress_ms: 15360              # replan from the current pose after this long without progress (0: never)
 progress_m: 0.01                   # coming this much closer to the checkpoint counts as progress
 stop_on_contact: false             # true: the first contact ends the run as `collided`
+change_clearance_m: 0.005         # a timed change that adds a solid waits until the robot's body is this far clear of it

@@ -11,7 +11,8 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from omegaconf import DictConfig, open_dict
+import numpy as np
+from omegaconf import DictConfig, ListConfig, open_dict
 
 from hybridnav.app.config import models_dir, node
 from hybridnav.errors import HybridNavError, reject_unknown_keys
@@ -21,7 +22,8 @@ from hybridnav.plugins import SLOTS, reachers
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.runtime.rules import RuntimeSettings
 from hybridnav.runtime.scheduler import Runtime
-from hybridnav.world.files import load_world, resolve_world
+from hybridnav.signals import Pose
+from hybridnav.world.files import load_world, resolve_world, with_start_goal
 from hybridnav.world.model import World
 
 
@@ -47,6 +49,7 @@ def build_reacher(cfg: DictConfig) -> Any:
     that takes no trained map refuses one.
     """
     params = node(cfg, "reacher")
+    check_model_trial(cfg, "model")
     if not cfg.get("model"):
         return reachers.create(params, where="reacher")
     factory = reachers.factory(str(params.get("name")))
@@ -56,6 +59,14 @@ def build_reacher(cfg: DictConfig) -> Any:
             "to run it, or leave model= out"
         )
     return factory.from_model(model_file(cfg).trial_model(cfg.get("model_trial")))
+
+
+def check_model_trial(cfg: DictConfig, key: str) -> None:
+    """``model_trial=`` picks a trial of the model ``key`` names: without one, nothing reads it."""
+    if cfg.get("model_trial") is not None and not cfg.get(key):
+        raise HybridNavError(
+            f"model_trial: not used without {key}= (it picks a trial of that file)"
+        )
 
 
 def as_run(cfg: DictConfig, key: str = "model") -> DictConfig:
@@ -100,8 +111,29 @@ def build_settings(cfg: DictConfig) -> RuntimeSettings:
 
 
 def build_world(cfg: DictConfig) -> World:
-    """The world named (or pointed to) by ``cfg.world``."""
-    return load_world(resolve_world(str(cfg.world)))
+    """The world named (or pointed to) by ``cfg.world``, with ``start=``/``goal_m=`` if set."""
+    world = load_world(resolve_world(str(cfg.world)))
+    start, goal = cfg.get("start"), cfg.get("goal_m")
+    return with_start_goal(
+        world,
+        None if start is None else _start_pose(start),
+        None if goal is None else _point("goal_m", goal, 2),
+    )
+
+
+def _point(key: str, value: Any, *sizes: int) -> np.ndarray:
+    raw = list(value) if isinstance(value, list | tuple | ListConfig) else [value]
+    shape = " or ".join({2: "[x_m, y_m]", 3: "[x_m, y_m, heading_rad]"}[n] for n in sizes)
+    numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in raw)
+    if len(raw) not in sizes or not numbers or not np.all(np.isfinite(raw)):
+        raise HybridNavError(f"{key}: expected {shape}, got {value!r}")
+    return np.asarray(raw, dtype=np.float64)
+
+
+def _start_pose(value: Any) -> Pose:
+    xy_heading = _point("start", value, 2, 3)
+    heading = float(xy_heading[2]) if len(xy_heading) == 3 else 0.0
+    return Pose(float(xy_heading[0]), float(xy_heading[1]), heading)
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -8,8 +8,7 @@ folders are on the search path.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -17,24 +16,58 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from hybridnav.errors import HybridNavError
+from hybridnav.io.files import make_folder, write_error
 from hybridnav.resources import data_dir
 
 
-@contextmanager
-def _own_hydra() -> Iterator[None]:
-    """Compose with our conf/ even inside a Hydra app (or a notebook's ``initialize``).
+def fresh_folder(path: str | Path) -> Path:
+    """Make a new, empty folder at ``path``, or at ``path-2``, ``path-3``... if it exists.
 
-    Hydra allows one global instance; an RL script that is itself a Hydra app already holds
-    it, so it is set aside while we compose and handed back afterwards.
+    Creating the folder is the claim (``mkdir`` fails if it exists, also across processes and
+    on a shared file system), so two runs started in the same second never share one.
     """
-    from hydra.core.global_hydra import GlobalHydra
+    base = Path(path)
+    make_folder(base.parent, "output folder")
+    for n in range(1, 10_000):
+        candidate = base if n == 1 else base.with_name(f"{base.name}-{n}")
+        try:
+            candidate.mkdir()
+        except FileExistsError:
+            continue
+        except OSError as err:
+            raise write_error(candidate, "output folder", err) from err
+        return candidate
+    raise HybridNavError(f"{base}: 9,999 output folders of that name exist already")
 
-    outer = GlobalHydra.instance().hydra
-    GlobalHydra.instance().clear()
-    try:
-        yield
-    finally:
-        GlobalHydra.instance().hydra = outer
+
+CLAIMING_VERBS = ("run", "train", "eval")
+"""The verbs whose run (or sweep) folder is claimed before Hydra starts (``plan`` writes none)."""
+
+
+def claim_output_folder(verb: str, args: Sequence[str]) -> list[str]:
+    """``args`` with ``hydra.run.dir=`` (``hydra.sweep.dir=`` with ``-m``) set to a folder
+    this invocation has just made, from conf/base.yaml's pattern.
+
+    Hydra would make the pattern's folder itself, and two runs started in the same second
+    would share it; made here by :func:`fresh_folder`, the second gets ``...-2``.  A folder
+    given on the command line, and ``--cfg``/``--help``-style flags, are left to Hydra.
+    """
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra.core.utils import setup_globals
+
+    from hybridnav.app.overrides import first_of_sweeps, own_hydra
+
+    args = list(args)
+    key = "hydra.sweep.dir" if "-m" in args or "--multirun" in args else "hydra.run.dir"
+    first = first_of_sweeps(args)  # None: --cfg, --help...; the folder is the same for all
+    if verb not in CLAIMING_VERBS or first is None or any(a.startswith(f"{key}=") for a in args):
+        return args
+    setup_globals()  # Hydra's ${now:...}
+    with own_hydra(), initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
+        cfg = hydra_compose(verb, overrides=first, return_hydra_config=True)
+        pattern = OmegaConf.select(cfg, key, throw_on_resolution_failure=True)
+    return [*args, f"{key}={fresh_folder(str(pattern))}"]
 
 
 def compose(verb: str, overrides: Sequence[str] = ()) -> DictConfig:
@@ -46,11 +79,16 @@ def compose(verb: str, overrides: Sequence[str] = ()) -> DictConfig:
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
 
-    from hybridnav.app.overrides import check_overrides, refuse_unused, use_plugin_confs
+    from hybridnav.app.overrides import (
+        check_overrides,
+        own_hydra,
+        refuse_unused,
+        use_plugin_confs,
+    )
 
     args = list(overrides)
     use_plugin_confs()
-    with _own_hydra():
+    with own_hydra():
         try:
             with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
                 cfg = hydra_compose(verb, overrides=args)
@@ -85,8 +123,7 @@ def output_dir(cfg: DictConfig) -> Path:
         out = Path(str(cfg.paths.output_dir))
     except Exception as err:  # an unresolved ${hydra:...} outside a Hydra run
         raise HybridNavError("paths.output_dir: set it when running outside hnav") from err
-    out.mkdir(parents=True, exist_ok=True)
-    return out
+    return make_folder(out, "output folder")
 
 
 def models_dir(cfg: DictConfig) -> Path:

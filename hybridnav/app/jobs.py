@@ -11,6 +11,7 @@ from collections.abc import Callable
 
 from omegaconf import DictConfig
 
+from hybridnav.app.config import output_dir
 from hybridnav.app.navigation import plan, run
 from hybridnav.app.sweeps import in_sweep, job_errors
 from hybridnav.app.training import evaluate_model, train
@@ -23,7 +24,7 @@ def run_job(cfg: DictConfig) -> None:
 
     An unreachable goal exits with code 3 (after writing its files) outside a sweep.
     """
-    with job_errors(cfg):
+    with job_errors(cfg, lambda: _nothing_final(cfg, "a run's files appear when it ends")):
         written = run(cfg)
     print(f"wrote {written.trajectory}")
     print(f"wrote {written.metrics}")
@@ -60,16 +61,34 @@ def plan_job(cfg: DictConfig) -> None:
 
 def train_job(cfg: DictConfig) -> None:
     """``hnav train`` under Hydra."""
-    with job_errors(cfg):
+    with job_errors(cfg, lambda: _training_kept(cfg)):
         path = train(cfg)
     print(f"wrote {path}")
 
 
 def eval_job(cfg: DictConfig) -> None:
     """``hnav eval`` under Hydra."""
-    with job_errors(cfg):
+    with job_errors(cfg, lambda: _nothing_final(cfg, "metrics.json appears when the test ends")):
         path = evaluate_model(cfg)
     print(f"wrote {path}")
+
+
+def _nothing_final(cfg: DictConfig, why: str) -> str:
+    return f"{why}: nothing final was written in {output_dir(cfg)}"
+
+
+def _training_kept(cfg: DictConfig) -> str:
+    """What Ctrl-C during ``hnav train`` leaves: the trials' checkpoints, and how to go on."""
+    out = output_dir(cfg)
+    kept = sorted((out / "checkpoints").glob("trial_*.h5"))
+    if (out / "ekm.h5").is_file():
+        return f"the model was written: {out / 'ekm.h5'}"
+    if not kept:
+        return f"no trial had reached its first test, so no checkpoint was kept in {out}"
+    return (
+        f"kept the checkpoints of {len(kept)} trial(s) in {out / 'checkpoints'}; "
+        f"continue with: hnav train resume={out}"
+    )
 
 
 JOBS: dict[str, Callable[[DictConfig], None]] = {

@@ -27,6 +27,7 @@ def run(cfg: DictConfig) -> RunOutput:
     from hybridnav.io.trajectory import SCHEMA, SCHEMA_VERSION, TrajectoryWriter, write_run
     from hybridnav.runtime.metrics import run_metrics
     from hybridnav.runtime.recorder import Recorder
+    from hybridnav.world.files import world_text
 
     check_reacher_model(cfg)
     exp = build_experiment(cfg)
@@ -43,19 +44,24 @@ def run(cfg: DictConfig) -> RunOutput:
             result = exp.runtime.run(exp.world, rng, horizon_ms, recorder=recorder)
         finally:
             exp.runtime.sim.close()
-        source = Path(exp.world.source)
         write_run(
             f,
             result,
             {
                 "world_name": exp.world.name,
-                "world_source": str(source),
-                "world_yaml": source.read_text() if source.is_file() else "",
+                "world_source": exp.world.source,
+                "world_yaml": world_text(exp.world),
                 "robot_radius_m": exp.robot.radius_m,
             },
         )
+        events = f["events"]
         metrics = run_metrics(
-            result, exp.world, exp.robot.radius_m, f["events/t_ms"][:], f["events/pose"][:, :2]
+            result,
+            exp.world,
+            exp.robot.radius_m,
+            events["t_ms"][:],
+            events["pose"][:, :2],
+            contact=events["contact"][:],
         )
         group = f.create_group("metrics")
         for key, value in metrics.as_dict().items():
@@ -91,17 +97,11 @@ def plan(cfg: DictConfig) -> PlanOutput:
     import time
 
     from hybridnav.app.build import build_robot, build_slot, build_world
-    from hybridnav.signals import Pose
 
     world = build_world(cfg)
     build_robot(cfg)  # a bad robot config is an error here too, not only in hnav run
     planner = build_slot(cfg, "planner")
     start = world.start
-    if cfg.get("start") is not None:
-        raw = list(cfg.start)
-        if len(raw) not in (2, 3) or not all(isinstance(v, int | float) for v in raw):
-            raise HybridNavError(f"start: expected [x, y] or [x, y, heading], got {raw!r}")
-        start = Pose(float(raw[0]), float(raw[1]), float(raw[2]) if len(raw) == 3 else 0.0)
     known = world.known()
     checkpoints = planner.plan(known, start, world.goal_m)
     # the first call also pays for imports and caches: time a replan, as the runtime sees it

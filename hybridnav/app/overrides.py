@@ -11,7 +11,8 @@ It also puts third-party ``conf/`` folders (the ``hybridnav.conf`` entry points,
 from __future__ import annotations
 
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +26,7 @@ from hybridnav.resources import data_dir
 _PASS_THROUGH = {"-m", "--multirun"}
 
 
-def _probe(args: list[str]) -> list[str] | None:
+def first_of_sweeps(args: list[str]) -> list[str] | None:
     """The overrides with each sweep cut to its first value; None when only Hydra can tell."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.errors import HydraException
@@ -141,6 +142,43 @@ _PERIODS = ("runtime.reach_period_ms", "runtime.avoid_period_ms")
 _WITH_MODEL = "a trained map runs (and trains on) with the settings it was trained with"
 
 
+@contextmanager
+def own_hydra() -> Iterator[None]:
+    """Compose with our conf/ even inside a Hydra app (or a notebook's ``initialize``).
+
+    Hydra allows one global instance; an RL script that is itself a Hydra app already holds
+    it, so it is set aside while we compose and handed back afterwards.
+    """
+    from hydra.core.global_hydra import GlobalHydra
+
+    outer = GlobalHydra.instance().hydra
+    GlobalHydra.instance().clear()
+    try:
+        yield
+    finally:
+        GlobalHydra.instance().hydra = outer
+
+
+def _may_add(key: str) -> bool:
+    """Whether ``+key=...`` can mean something: a group option, Hydra's, or a plugin's key.
+
+    A plugin checks its own parameters (an unknown one is its one-line error); any other new
+    key would be read by nothing.
+    """
+    top = key.split(".")[0]
+    if "/" in key or top == "hydra" or top in GROUPS:
+        return True
+    folders = [data_dir("conf"), *conf_dirs().values()]
+    return "." not in key and any((folder / key).is_dir() for folder in folders)
+
+
+def _compose_plain(verb: str) -> Any:
+    from hydra import compose, initialize_config_dir
+
+    with own_hydra(), initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
+        return compose(verb, overrides=[])
+
+
 def refuse_unused(verb: str, args: Sequence[str]) -> None:
     """Refuse an override the verb would compose (or append) and then not use, in one line.
 
@@ -149,9 +187,18 @@ def refuse_unused(verb: str, args: Sequence[str]) -> None:
     key of :data:`UNUSED`, a runtime rule beside the periods in ``hnav train`` and ``hnav
     eval``, and the reacher's settings beside a trained map (whose own settings apply).
     """
-    keys = [a.split("=", 1)[0].lstrip("+~") for a in args if "=" in a and not a.startswith("-")]
+    assigned = [a.split("=", 1)[0] for a in args if "=" in a and not a.startswith("-")]
+    keys = [a.lstrip("+~") for a in assigned]
     used = VERB_GROUPS.get(verb)
     model_key = {"run": "model", "train": "init_model"}.get(verb)
+    for added in (a.lstrip("+") for a in assigned if a.startswith("+")):
+        if not _may_add(added):
+            slot = next((g for g in used or GROUPS if g != "robot"), "sim")
+            raise HybridNavError(
+                f"override +{added}: hnav {verb} reads no key {added}"
+                f"{closest(added, _keys(_compose_plain(verb)))}; a new key (+{slot}.KEY=...) is "
+                "only for a plugin's parameter that its conf file leaves out"
+            )
     for key in keys:
         group = key.split(".")[0].split("/")[0]
         if used is not None and group in GROUPS and group not in used:
@@ -176,7 +223,7 @@ def check_overrides(verb: str, args: list[str]) -> None:
     from hydra.errors import ConfigCompositionException, HydraException, MissingConfigException
 
     use_plugin_confs()
-    probe = _probe(args)
+    probe = first_of_sweeps(args)
     if probe is None:
         return
     _warn_shadowed(probe)
@@ -197,9 +244,15 @@ def check_overrides(verb: str, args: list[str]) -> None:
             if message.startswith("Could not override") and len(parts) >= 3:
                 bad = parts[1]
                 known = _keys(compose(verb, overrides=[]))
+                group = bad.split(".")[0]
+                hint = (
+                    f"; a parameter of the {group} plugin that its conf file leaves out goes in "
+                    f"with +{bad}=..."
+                    if group in GROUPS and "." in bad
+                    else ""
+                )
                 raise HybridNavError(
-                    f"override {bad}: no such config key{closest(bad, known)}; "
-                    f"add a new key with +{bad}=..."
+                    f"override {bad}: no such config key{closest(bad, known)}{hint}"
                 ) from err
             raise HybridNavError(f"override: {' '.join(str(err).split())}") from err
         except HydraException as err:

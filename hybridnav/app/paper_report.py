@@ -38,6 +38,11 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
     return lines
 
 
+def _contacts(n: int, surfaces: tuple[str, ...]) -> str:
+    """``1 (walls[3], a jamb of doorway 'lower')``: the count, and what each contact was with."""
+    return f"{n} ({'; '.join(surfaces)})" if surfaces else str(n)
+
+
 def _scenario_rows(doc: Reproduction) -> list[list[str]]:
     rows = []
     for name, scenario in doc.scenarios.items():
@@ -51,7 +56,7 @@ def _scenario_rows(doc: Reproduction) -> list[list[str]]:
                 f"**{m.outcome}**",
                 to_goal,
                 ratio,
-                str(m.contacts),
+                _contacts(m.contacts, m.contact_surfaces),
                 f"{1000 * m.min_clearance_m:.1f} mm",
                 f"{m.replans} ({m.plan_changes} changed the plan)",
             ]

@@ -138,8 +138,9 @@ def run_one(job: RobustnessJob) -> dict[str, Any]:
         exp.runtime.sim.close()
     wall_s = time.perf_counter() - t0
     assert result.events is not None
+    ev = result.events
     metrics = run_metrics(
-        result, world, exp.robot.radius_m, result.events.t_ms, result.events.pose[:, :2]
+        result, world, exp.robot.radius_m, ev.t_ms, ev.pose[:, :2], contact=ev.contact
     )
     return {
         "scenario": job.scenario,

@@ -4,8 +4,8 @@ Two halves, one per process:
 
 * **in a job** (:func:`job_errors`, around each ``*_job`` task of :mod:`tasks`): a
   :class:`~hybridnav.errors.HybridNavError` becomes one line on stderr and a
-  ``job_status.json`` in the job's folder.  Outside a sweep it then exits with code 2, as
-  before; inside one it raises :class:`SweepJobError`, an ``Exception``, because Hydra's
+  ``job_status.json`` in the job's folder.  Outside a sweep it then exits with its code (2,
+  or 4 for a :class:`~hybridnav.errors.WriteError`); inside one it raises :class:`SweepJobError`, an ``Exception``, because Hydra's
   launchers catch ``Exception`` (and mark the job failed) but not the ``SystemExit`` that
   would take the whole sweep (or a joblib worker) down with it.  A sweep job also gets
   ``protocol.workers=0`` replaced by its share of the cores (:func:`prepare_job`).
@@ -15,7 +15,8 @@ Two halves, one per process:
   jobs have finished while the launcher waits (a thread watching for ``job_status.json``
   files: a rich bar on a terminal, plain lines otherwise), keeps each failure instead of
   letting Hydra's sweeper re-raise the first one, and ends the sweep with a one-line
-  summary and exit code 2 (any user error) or 1 (a crash), 0 when every job finished.
+  summary and exit code 4 (a job could not write its results), 2 (any other user error) or 1
+  (a crash), 0 when every job finished.
 
 Hydra callbacks cannot do this: they are configured with ``_target_``, which our configs
 never use, and their job hooks run in the job's process, not the parent's.
@@ -23,6 +24,7 @@ never use, and their job hooks run in the job's process, not the parent's.
 
 from __future__ import annotations
 
+import errno
 import multiprocessing
 import os
 import sys
@@ -35,7 +37,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hybridnav.errors import EXIT_USER_ERROR, HybridNavError
+from hybridnav.errors import (
+    EXIT_INTERRUPTED,
+    EXIT_USER_ERROR,
+    EXIT_WRITE_ERROR,
+    HybridNavError,
+    Interrupted,
+    WriteError,
+)
+from hybridnav.progress import JOB_LABEL_ENV
 
 if TYPE_CHECKING:
     from hydra.core.utils import JobReturn
@@ -58,12 +68,17 @@ _POLL_S = 0.25
 class SweepJobError(Exception):
     """A sweep job's user error, raised so Hydra's launcher records the job as failed.
 
-    Carries only the message, so it pickles across joblib, submitit and Ray.
+    Carries only the message and the exit code (2, or 4 for a result that could not be
+    written), so it pickles across joblib, submitit and Ray.
     """
 
-    def __init__(self, message: str) -> None:
+    def __init__(self, message: str, exit_code: int = EXIT_USER_ERROR) -> None:
         super().__init__(message)
         self.message = message
+        self.exit_code = exit_code
+
+    def __reduce__(self) -> tuple[type[SweepJobError], tuple[str, int]]:
+        return type(self), (self.message, self.exit_code)
 
 
 def in_sweep() -> bool:
@@ -101,17 +116,27 @@ def _job_num() -> int | None:
         return None
 
 
-def record_status(folder: Path | None, status: str, exit_code: int, error: str = "") -> None:
-    """Write ``job_status.json`` into ``folder``: how the job ended, and its error if any."""
+def record_status(
+    folder: Path | None, status: str, exit_code: int, error: str = "", quiet: bool = False
+) -> None:
+    """Write ``job_status.json`` into ``folder``: how the job ended, and its error if any.
+
+    A status that cannot be written is a warning (``quiet``: not even that, when the job's own
+    error already says that the folder cannot be written); a folder that does not exist (it
+    was removed while the job ran) gets none.
+    """
     from hybridnav.io.metrics import JobStatus
 
-    if folder is None:
+    if folder is None or not folder.is_dir():  # none, or removed meanwhile: not made again
         return
     finished = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     try:
-        JobStatus(status, exit_code, error, _job_num(), finished).write(folder / STATUS_FILE)
+        JobStatus(status, exit_code, error, _job_num(), finished).write(
+            folder / STATUS_FILE, parents=False
+        )
     except HybridNavError as err:  # a full disk must not hide the job's own error
-        print(f"hnav: warning: {' '.join(str(err).split())}", file=sys.stderr)
+        if not quiet:
+            print(f"hnav: warning: {' '.join(str(err).split())}", file=sys.stderr)
 
 
 def worker_count(cores: int, jobs_at_once: int) -> int:
@@ -131,7 +156,8 @@ def prepare_job(cfg: DictConfig) -> None:
 
     * ``protocol.workers=0`` (one process per core) becomes ``cores // jobs at once``, so
       ``n_jobs`` training jobs do not each start a process per core.
-    * Its progress is plain lines (``HNAV_PLAIN``): the parent's bar counts the jobs.
+    * Its progress is plain lines (``HNAV_PLAIN``), labelled ``[job N]``: the parent's bar
+      counts the jobs.
     * A joblib (loky) worker's default multiprocessing start method is ``"loky"``, which
       the spawned grandchildren of the trial pool cannot resolve: they die and the pool
       breaks.  Reset it to ``"spawn"``, which the trial pool uses anyway.
@@ -140,8 +166,10 @@ def prepare_job(cfg: DictConfig) -> None:
 
     if not in_sweep():
         return
-    # jobs running side by side share the terminal: the parent draws the only bar
+    # jobs running side by side share the terminal: the parent draws the only bar, and each
+    # job's lines (its workers' too: they inherit the environment) say which job they are
     os.environ["HNAV_PLAIN"] = "1"
+    os.environ[JOB_LABEL_ENV] = f"job {_job_num()}"
     method = multiprocessing.get_start_method(allow_none=True)
     if method is not None and method not in multiprocessing.get_all_start_methods():
         multiprocessing.set_start_method("spawn", force=True)
@@ -164,32 +192,64 @@ def one_line(err: BaseException) -> str:
 
 
 @contextmanager
-def job_errors(cfg: DictConfig) -> Iterator[None]:
+def job_errors(cfg: DictConfig, kept: Callable[[], str] | None = None) -> Iterator[None]:
     """``user_errors()`` for a Hydra job, which also records how the job ended.
 
     A user error prints ``hnav: error: ...`` and writes ``job_status.json`` (status
-    ``failed``); then it exits with code 2 outside a sweep, or raises :class:`SweepJobError`
-    inside one.  Any other exception is a bug: recorded as ``crashed`` with its traceback
-    on stderr, and re-raised.  A job that ends normally is recorded as ``completed``.
+    ``failed``); then it exits with its code outside a sweep (2, or 4 for a
+    :class:`~hybridnav.errors.WriteError`), or raises :class:`SweepJobError` inside one.  An
+    ``OSError`` that can only be a failed write (a full disk or quota, a read-only file
+    system, a file too large) is a ``WriteError`` too, wherever it was raised.  Any other
+    exception is a bug: recorded as ``crashed`` with its traceback
+    on stderr, and re-raised.  A job that ends normally is recorded as ``completed``.  Ctrl-C
+    is recorded as ``interrupted`` and raised as :class:`~hybridnav.errors.Interrupted` with
+    what ``kept()`` says was kept.
     """
     folder = _job_folder(cfg)
     sweep = in_sweep()
     try:
         prepare_job(cfg)
         yield
-    except HybridNavError as err:
+    except (HybridNavError, OSError) as caught:
+        err = _as_write_error(caught) if isinstance(caught, OSError) else caught
+        if err is None:  # an OSError of another kind: a bug, as below
+            _crashed(folder, sweep, caught)
+            raise
         message = one_line(err)
         print(f"hnav: error: {message}", file=sys.stderr, flush=True)
-        record_status(folder, "failed", EXIT_USER_ERROR, message)
+        code = err.exit_code
+        record_status(folder, "failed", code, message, quiet=isinstance(err, WriteError))
         if sweep:
-            raise SweepJobError(message) from None
-        raise SystemExit(EXIT_USER_ERROR) from None
+            raise SweepJobError(message, code) from None
+        raise SystemExit(code) from None
+    except KeyboardInterrupt:
+        message = kept() if kept is not None else "nothing was written under a final name"
+        record_status(folder, "interrupted", EXIT_INTERRUPTED, message)
+        raise Interrupted(message) from None
     except Exception as err:
-        if sweep:  # Hydra keeps only the exception: show where it came from
-            traceback.print_exc(file=sys.stderr)
-        record_status(folder, "crashed", EXIT_CRASH, f"{type(err).__name__}: {one_line(err)}")
+        _crashed(folder, sweep, err)
         raise
     record_status(folder, "completed", 0)
+
+
+def _crashed(folder: Path | None, sweep: bool, err: BaseException) -> None:
+    if sweep:  # Hydra keeps only the exception: show where it came from
+        traceback.print_exc(file=sys.stderr)
+    record_status(folder, "crashed", EXIT_CRASH, f"{type(err).__name__}: {one_line(err)}")
+
+
+_WRITE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EFBIG})
+"""OS errors that only a write raises, whichever call let them through unnamed."""
+
+
+def _as_write_error(err: OSError) -> WriteError | None:
+    """A bare ``OSError`` of a failed write as a :class:`~hybridnav.errors.WriteError`."""
+    from hybridnav.io.files import os_reason
+
+    if err.errno not in _WRITE_ERRNOS:
+        return None
+    where = os.fsdecode(err.filename) if err.filename is not None else "a result file"
+    return WriteError(f"{where}: cannot write ({os_reason(err, where)})")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -205,6 +265,8 @@ class JobResult:
     ok: bool
     error: str = ""
     user_error: bool = False
+    exit_code: int = EXIT_CRASH
+    """The job's own exit code: 2 for a user error, 4 for a result it could not write."""
 
 
 def _report_style() -> str:
@@ -320,7 +382,9 @@ def _result_of(ret: JobReturn, num: int) -> JobResult:
         return JobResult(num, folder, ok=True)
     err = _job_exception(ret)
     if isinstance(err, SweepJobError):
-        return JobResult(num, folder, ok=False, error=err.message, user_error=True)
+        return JobResult(
+            num, folder, ok=False, error=err.message, user_error=True, exit_code=err.exit_code
+        )
     return JobResult(num, folder, ok=False, error=f"{type(err).__name__}: {one_line(err)}")
 
 
@@ -377,10 +441,13 @@ class SweepLog:
         return f"hnav: error: {head}, {len(bad)} failed: {shown}{more}"
 
     def exit_code(self) -> int:
-        """0 if every job completed; 2 if any had a user error; 1 if only crashes."""
+        """0 if every job completed; 4 if any could not write its results; else 2 if any had
+        a user error; 1 if only crashes."""
         bad = self.failures
         if not bad:
             return 0
+        if any(r.user_error and r.exit_code == EXIT_WRITE_ERROR for r in bad):
+            return EXIT_WRITE_ERROR
         return EXIT_USER_ERROR if any(r.user_error for r in bad) else EXIT_CRASH
 
 
@@ -412,7 +479,10 @@ class _SupervisedLauncher:
         if at_once is not None:  # process launchers pass the parent's environment on
             os.environ[JOBS_AT_ONCE_ENV] = str(at_once)
         known = len(self._log.results)
-        total = lambda: known + len(job_overrides)  # noqa: E731 - the jobs launched so far
+
+        def total() -> int:  # the jobs launched so far
+            return known + len(job_overrides)
+
         try:
             with _Progress(sweep_dir, list(nums), total) as progress:
                 returns = self._inner.launch(job_overrides, initial_job_idx=initial_job_idx)
@@ -422,6 +492,8 @@ class _SupervisedLauncher:
                     self._log.results.append(result)
                     if not result.ok:
                         ret.status, ret.return_value = JobStatus.COMPLETED, None
+        except KeyboardInterrupt:
+            raise Interrupted(_interrupted_sweep(sweep_dir, total())) from None
         finally:
             os.environ.pop(JOBS_AT_ONCE_ENV, None)
             if saved is not None:
@@ -429,12 +501,30 @@ class _SupervisedLauncher:
         return returns
 
 
+def _interrupted_sweep(sweep_dir: Path, total: int) -> str:
+    """What Ctrl-C left of a sweep: the jobs that completed (their files are whole)."""
+    from hybridnav.io.metrics import JobStatus
+
+    completed = []
+    for path in sorted(sweep_dir.glob(f"*/{STATUS_FILE}")):
+        try:
+            if JobStatus.read(path).completed:
+                completed.append(path.parent.name)
+        except HybridNavError:
+            continue
+    done = f" ({', '.join(completed)})" if completed else ""
+    return (
+        f"{len(completed)} of {total} job(s) of the sweep in {sweep_dir} completed{done}, "
+        "their files whole; the others wrote nothing final"
+    )
+
+
 @contextmanager
 def supervise() -> Iterator[SweepLog]:
     """Wrap every launcher Hydra builds meanwhile; end a sweep with its summary and exit code.
 
     Outside a sweep Hydra builds no launcher and nothing changes.  The summary goes to stdout
-    when every job completed, else to stderr, followed by ``SystemExit`` (2 or 1).
+    when every job completed, else to stderr, followed by ``SystemExit`` (4, 2 or 1).
     """
     from hydra.core.plugins import Plugins
 

@@ -16,6 +16,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+import yaml
 from omegaconf import DictConfig, OmegaConf
 
 from hybridnav.app.build import (
@@ -24,12 +25,14 @@ from hybridnav.app.build import (
     build_settings,
     build_slot,
     build_world,
+    check_model_trial,
     model_file,
     model_path,
 )
 from hybridnav.app.config import check_seed, models_dir, node, output_dir, resolved_yaml
 from hybridnav.control.ekm import EkmModel, EkmSettings
 from hybridnav.errors import HybridNavError
+from hybridnav.io.files import atomic_copy, make_folder
 from hybridnav.io.metrics import ReachingFigures, TrainingMetrics, TrialFigures, epsilon_key
 from hybridnav.io.models import check_name, check_name_free, keep_model
 from hybridnav.progress import progress_display
@@ -37,6 +40,7 @@ from hybridnav.robot.spec import RobotSpec
 from hybridnav.trials.arena import Arena
 from hybridnav.trials.assessment import Evaluation, ReachingMetrics, evaluation_of
 from hybridnav.trials.backend import OnBackend, refuse_resume
+from hybridnav.trials.checkpoint import checkpoint_origin
 from hybridnav.trials.compiled import CompiledKinematic
 from hybridnav.trials.engine import Testbed, TrialJob, TrialOutcome, evaluate, run_trials
 from hybridnav.trials.protocol import ProtocolSettings
@@ -95,7 +99,11 @@ def build_testbed(cfg: DictConfig) -> Testbed:
 
 
 def _fingerprint(cfg: DictConfig) -> str:
-    """What a checkpoint must match: everything that shapes training, not where it goes."""
+    """What a checkpoint must match: everything that shapes training, not where it goes.
+
+    The resolved settings as YAML (not a hash of them), so a refused resume can name what
+    differs.
+    """
     shaping = ("sim", "robot", "runtime", "reacher", "protocol", "world", "seed", "model_trial")
     keep = {k: cfg[k] for k in shaping}
     text = OmegaConf.to_yaml(
@@ -105,8 +113,59 @@ def _fingerprint(cfg: DictConfig) -> str:
     init = cfg.get("init_model")
     if init:
         digest = hashlib.sha256(model_path(cfg, "init_model").read_bytes()).hexdigest()
-        text += f"\ninit_model sha256 {digest}"
-    return hashlib.sha256(text.encode()).hexdigest()
+        text += f"\ninit_model_sha256: {digest}"
+    return text
+
+
+def _differing_keys(found: str, wanted: str) -> str:
+    """The dotted keys whose values differ between two fingerprints, with both values."""
+
+    def flat(text: str) -> dict[str, object]:
+        try:
+            tree = yaml.safe_load(text)
+        except yaml.YAMLError:
+            tree = None
+        if not isinstance(tree, dict):
+            return {"(settings)": "recorded by an older hybridnav"}
+        out: dict[str, object] = {}
+        stack: list[tuple[str, object]] = [("", tree)]
+        while stack:
+            prefix, value = stack.pop()
+            if isinstance(value, dict) and value:
+                stack += [(f"{prefix}{k}.", v) for k, v in value.items()]
+            else:
+                out[prefix.rstrip(".")] = value
+        return out
+
+    a, b = flat(found), flat(wanted)
+    keys = sorted(k for k in a.keys() | b.keys() if a.get(k, "-") != b.get(k, "-"))
+    shown = [f"{k} ({a.get(k, '-')} there, {b.get(k, '-')} now)" for k in keys[:6]]
+    more = f" and {len(keys) - 6} more" if len(keys) > 6 else ""
+    return ", ".join(shown) + more
+
+
+def _check_resume(resume_dir: Path, fingerprint: str, n_trials: int) -> dict[int, int]:
+    """Refuse a resume from another configuration before any work; the step of each trial.
+
+    Nothing is written or moved until every checkpoint of ``resume_dir`` matches, so a refused
+    folder stays as it was.
+    """
+    folder = resume_dir / "checkpoints"
+    if not folder.is_dir():
+        raise HybridNavError(f"resume: {resume_dir} has no checkpoints/ folder to resume from")
+    steps: dict[int, int] = {}
+    for r in range(n_trials):
+        path = folder / f"trial_{r}.h5"
+        if not path.is_file():
+            continue
+        found, step = checkpoint_origin(path)
+        if found != fingerprint:
+            raise HybridNavError(
+                f"resume: {path} is from another configuration or seed; it differs in "
+                f"{_differing_keys(found, fingerprint)} (nothing was changed there)"
+            )
+        steps[r] = step
+    return steps
 
 
 def train(cfg: DictConfig) -> Path:
@@ -116,6 +175,7 @@ def train(cfg: DictConfig) -> Path:
     testbed = build_testbed(cfg)
     settings = build_ekm_settings(cfg)
     init_model: EkmModel | None = None
+    check_model_trial(cfg, "init_model")
     if cfg.get("init_model"):
         init_model = model_file(cfg, "init_model").trial_model(cfg.get("model_trial"))
         settings = init_model.settings
@@ -144,20 +204,26 @@ def _train_trials(
     resume_dir: Path | None,
 ) -> Path:
     """The trials, each checkpointed after every test where the testbed keeps checkpoints."""
-    if resume_dir is not None and not (resume_dir / "checkpoints").is_dir():
-        raise HybridNavError(f"resume: {resume_dir} has no checkpoints/ folder to resume from")
     checkpointed = isinstance(testbed, CompiledKinematic)
     fingerprint = _fingerprint(cfg) if checkpointed else ""
+    if resume_dir is not None:
+        steps = _check_resume(resume_dir, fingerprint, protocol.n_trials)
+        kept = ", ".join(f"trial {r} at step {s:,}" for r, s in sorted(steps.items()))
+        print(
+            f"resuming {resume_dir}: {kept or 'no trial had a checkpoint'}; "
+            f"{protocol.n_trials - len(steps)} trial(s) start at step 0",
+            flush=True,
+        )
     checkpoints = out / "checkpoints"
     if checkpointed:
-        checkpoints.mkdir(parents=True, exist_ok=True)
+        make_folder(checkpoints, "checkpoints folder")
     jobs = []
     for r in range(protocol.n_trials):
         checkpoint = checkpoints / f"trial_{r}.h5"
         if resume_dir is not None and resume_dir.resolve() != out.resolve():
             previous = resume_dir / "checkpoints" / f"trial_{r}.h5"
             if previous.is_file():
-                checkpoint.write_bytes(previous.read_bytes())
+                atomic_copy(previous, checkpoint, "checkpoint")
         jobs.append(
             TrialJob(
                 testbed=testbed,
@@ -197,6 +263,12 @@ def _announce(
             f"{protocol.train_steps} steps on {protocol.n_workers()} process(es)",
             flush=True,
         )
+        if isinstance(testbed, CompiledKinematic) and testbed.compiles_first():
+            print(
+                "note: first run: numba compiles the training kernels before the first step "
+                "(once; later runs load them from its cache)",
+                flush=True,
+            )
         return
     what = "fine-tuning" if init_model is not None else "training"
     print(

@@ -22,6 +22,10 @@ distance to the active checkpoint plus the plan beyond it; noise-free), minus
 the goal is reached.  Termination: the goal reached (``reached``), the planner finding no way
 after a world change (``unreachable``), or a contact with ``runtime.stop_on_contact``
 (``collided``).  Truncation: simulated time reaching ``horizon_ms`` (``timeout``).
+
+The world's timed changes happen by the runtime's rule too (a doorway that would close on the
+robot waits until it is clear, :meth:`~hybridnav.runtime.rules.RunRules.take_changes`); the
+info's ``world_changes`` lists those applied so far, each with its scheduled and applied time.
 """
 
 from __future__ import annotations
@@ -51,7 +55,6 @@ from hybridnav.runtime.rules import (
 )
 from hybridnav.signals import Checkpoints, Observation, Pose, SensoryInput, WheelSpeeds
 from hybridnav.world.files import resolve_world
-from hybridnav.world.model import WorldChange
 
 ObsArray = npt.NDArray[np.float32]
 D_MARGIN = 1.1
@@ -71,7 +74,6 @@ class _Episode:
 
     obs: Observation
     rules: RunRules
-    pending: list[WorldChange]
     u_p: SensoryInput
     outcome: str | None = None
 
@@ -205,11 +207,11 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
         world = self.initial_world
         obs = self.sim.reset(world, self.robot, world.start, sim_rng)
         rules = RunRules(self.runtime.planner, self.robot, self.settings, world, sense_rng)
-        ep = _Episode(obs, rules, list(world.changes), SensoryInput(0, 0))
+        ep = _Episode(obs, rules, SensoryInput(0, 0))
         self._episode = ep
         # the runtime's order at one instant: world changes, then the planner
-        while ep.pending and ep.pending[0].t_ms == 0:
-            self._apply_change(ep, ep.pending.pop(0))
+        if rules.next_change_ms() == 0:
+            self._take_changes(ep)
         self._plan(ep, PLAN_START)
         if ep.outcome == UNREACHABLE:
             raise HybridNavError(
@@ -283,11 +285,12 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
         return WheelSpeeds.from_array(np.clip(c, -c_star, c_star))
 
     def _advance(self, ep: _Episode, command: WheelSpeeds) -> bool:
-        """Hold ``command`` for one step, applying world changes at their times; any contact."""
+        """Hold ``command`` for one step, taking world changes when the rules say; any contact."""
         end_ms = ep.obs.t_ms + self.step_ms
         contact = False
         while ep.obs.t_ms < end_ms and ep.outcome is None:
-            until_ms = min(ep.pending[0].t_ms, end_ms) if ep.pending else end_ms
+            change_ms = ep.rules.next_change_ms()
+            until_ms = end_ms if change_ms is None else min(change_ms, end_ms)
             before = ep.obs.pose
             ep.obs = self.sim.advance(until_ms - ep.obs.t_ms, command)
             contact |= ep.obs.contact
@@ -295,17 +298,17 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
             ep.outcome = ep.rules.outcome
             # as in the runtime, a change that alters the known world is planned around at
             # once, from where the robot is when it happens
-            replan = False
-            while ep.pending and ep.pending[0].t_ms <= ep.obs.t_ms:
-                replan |= self._apply_change(ep, ep.pending.pop(0))
-            if replan and ep.outcome is None:
+            due = change_ms is not None and change_ms <= ep.obs.t_ms
+            if due and self._take_changes(ep) and ep.outcome is None:
                 self._plan(ep, PLAN_WORLD_CHANGE)
         return contact
 
-    def _apply_change(self, ep: _Episode, change: WorldChange) -> bool:
-        """Apply ``change`` to the backend and the rules' world; whether the planner must know."""
-        self.sim.apply(change)
-        return ep.rules.world_changed(change)
+    def _take_changes(self, ep: _Episode) -> bool:
+        """The changes the rules apply now, applied to the backend; whether to replan."""
+        applied, replan = ep.rules.take_changes(ep.obs.pose, ep.obs.t_ms)
+        for change in applied:
+            self.sim.apply(change)
+        return replan
 
     def _plan(self, ep: _Episode, reason: str) -> None:
         ep.rules.plan(ep.obs.pose, ep.obs.t_ms, reason)
@@ -350,4 +353,5 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
             "checkpoints_reached": ep.rules.checkpoints_reached,
             "contacts": ep.rules.contacts,
             "replans": ep.rules.replans,
+            "world_changes": [c.as_dict() for c in ep.rules.changes],
         }

@@ -1,16 +1,19 @@
 """HDF5 result files: atomic writes, schema checks, chunked appends.
 
 Every file's root carries ``schema``, ``schema_version`` and the provenance attributes
-(:func:`hybridnav.io.provenance.provenance`).  A file appears all at once: it is written
-under a temporary name in the same folder, flushed, fsynced and renamed into place, so a
-crash never leaves a half-written result nor damages one already there.  Files use h5py's
-default format (readable by HDF5 1.10 and later).
+(:func:`hybridnav.io.provenance.provenance`).  A file appears all at once: HDF5 builds it in
+memory, and its bytes are written under a temporary name in the same folder, fsynced and
+renamed into place (:func:`hybridnav.io.files.atomic_output`), so a crash never leaves a
+half-written result nor damages one already there.  The HDF5 library never writes to the
+disk itself: a disk that fails it (full, read-only, a folder removed) is an ``OSError`` in
+Python, reported as one :class:`~hybridnav.errors.WriteError` line, where HDF5's own failed
+writes left its caches broken (tracebacks from every object freed, then a crash at exit).
+Files use h5py's default format (readable by HDF5 1.10 and later); the bytes are those HDF5
+would have written to the disk.
 """
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
@@ -20,38 +23,47 @@ import h5py
 import numpy as np
 
 from hybridnav.errors import HybridNavError
+from hybridnav.io.files import atomic_output, write_all
+
+_WHAT = {
+    "hybridnav.trajectory": "trajectory",
+    "hybridnav.ekm": "model",
+    "hybridnav.ekm_checkpoint": "checkpoint",
+}
 
 
 @contextmanager
 def atomic_h5(
-    path: str | Path, schema: str, schema_version: int, provenance: Mapping[str, Any]
+    path: str | Path,
+    schema: str,
+    schema_version: int,
+    provenance: Mapping[str, Any],
+    what: str | None = None,
 ) -> Iterator[h5py.File]:
     """Yield a new HDF5 file stamped with its schema and provenance; publish it on success.
 
-    On any exception the temporary file is deleted and ``path`` is left as it was.
+    The file lives in memory until the block ends; then its image is written atomically to
+    ``path``, whose folder must exist (a run folder removed meanwhile is an error, not
+    silently made again).  The temporary file is made first, so an unwritable folder fails
+    before the block runs.  On any exception nothing is published and ``path`` is left as it
+    was; a failed write is a :class:`~hybridnav.errors.WriteError` naming ``path`` and
+    ``what`` it is (by default from the schema: trajectory, model, checkpoint).
     """
     path = Path(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as err:
-        raise HybridNavError(f"{path}: cannot write ({err})") from err
-    os.close(fd)
-    tmp = Path(tmp_name)
-    try:
-        with h5py.File(tmp, "w") as f:
+    with atomic_output(path, what or _WHAT.get(schema, "HDF5 file"), parents=False) as tmp:
+        # the temporary file's name only names the in-memory file (unique, as HDF5 needs)
+        f = h5py.File(tmp, "w", driver="core", backing_store=False)
+        try:
             f.attrs["schema"] = schema
             f.attrs["schema_version"] = int(schema_version)
             for key, value in provenance.items():
                 f.attrs[key] = value
             yield f
             f.flush()
-        with open(tmp, "rb") as handle:
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+            image = f.id.get_file_image()
+        finally:
+            f.close()
+        write_all(tmp, image)
 
 
 @contextmanager

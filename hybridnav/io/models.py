@@ -17,7 +17,8 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from hybridnav.errors import HybridNavError, closest
+from hybridnav.errors import HybridNavError, WriteError, closest
+from hybridnav.io.files import TEMP_MARK, fsync_file, os_reason
 from hybridnav.io.metrics import TrainingMetrics
 
 MODEL_FILE = "ekm.h5"
@@ -25,9 +26,13 @@ METRICS_FILE = "metrics.json"
 NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 
 
+MODELS_DIR_VARIABLE = "HNAV_MODELS_DIR"
+"""The environment variable that moves the named models' folder (else ``./models``)."""
+
+
 def default_models_dir() -> Path:
     """``$HNAV_MODELS_DIR``, else ``models`` in the working folder (``paths.models_dir``'s default)."""
-    return Path(os.environ.get("HNAV_MODELS_DIR") or "models")
+    return Path(os.environ.get(MODELS_DIR_VARIABLE) or "models")
 
 
 def check_name(name: object, where: str = "name") -> str:
@@ -66,8 +71,9 @@ def resolve_model(ref: object, models_dir: Path, where: str = "model") -> Path:
     names = model_names(models_dir)
     known = f"the models there: {', '.join(names)}" if names else "there are none yet"
     raise HybridNavError(
-        f"{where}: no file {text} and no model named {text!r} in {models_dir}"
-        f"{closest(text, names)} ({known}; hnav train name={text} makes one)"
+        f"{where}: no file {text} and no model named {text!r} in {models_dir.resolve()}/"
+        f"{closest(text, names)} ({known}; hnav train name={text} makes one; "
+        f"{MODELS_DIR_VARIABLE}=DIR or paths.models_dir=DIR looks elsewhere)"
     )
 
 
@@ -83,26 +89,32 @@ def check_name_free(name: str, models_dir: Path) -> None:
 def keep_model(run_dir: Path, name: str, models_dir: Path) -> Path:
     """Copy a run's ``ekm.h5`` and ``metrics.json`` to ``models_dir/name``; returns the model.
 
-    The folder appears whole or not at all (a temporary folder, then one rename), and an
-    existing model of that name is never replaced.
+    The folder appears whole or not at all (a temporary folder, its files fsynced, then one
+    rename), and an existing model of that name is never replaced.  A failed copy (a full
+    disk, no permission) is a :class:`~hybridnav.errors.WriteError` naming the model's folder.
     """
     check_name(name)
     check_name_free(name, models_dir)
+    target = models_dir / name
     try:
         models_dir.mkdir(parents=True, exist_ok=True)
-        staging = Path(tempfile.mkdtemp(prefix=f".{name}.", dir=models_dir))
+        staging = Path(tempfile.mkdtemp(prefix=f".{name}{TEMP_MARK}", dir=models_dir))
         try:
             for file in (MODEL_FILE, METRICS_FILE):
                 if (run_dir / file).is_file():
                     shutil.copy2(run_dir / file, staging / file)
             (staging / "source.txt").write_text(f"{run_dir.resolve()}\n")
-            os.rename(staging, models_dir / name)  # fails if the name appeared meanwhile
+            for written in staging.iterdir():
+                fsync_file(written)
+            os.rename(staging, target)  # fails if the name appeared meanwhile
         except BaseException:
             shutil.rmtree(staging, ignore_errors=True)
             raise
     except OSError as err:
-        raise HybridNavError(f"name: cannot keep the model as {models_dir / name} ({err})") from err
-    return models_dir / name / MODEL_FILE
+        raise WriteError(
+            f"name: cannot keep the model as {target} ({os_reason(err, target)})"
+        ) from err
+    return target / MODEL_FILE
 
 
 @dataclass(frozen=True, slots=True)

@@ -11,6 +11,9 @@ Layout (documented in docs/file-formats.md):
     /plans       t_ms (P,) int64, offset (P + 1,) int64, checkpoints_m (Q, 2): plan i is
                  checkpoints_m[offset[i]:offset[i + 1]]; reason (P,) bytes (start,
                  world_change, no_progress)
+    /changes     (version 2) the timed changes applied, in order: t_ms (C,) int64 as
+                 scheduled, applied_t_ms (C,) int64, action (C,) bytes, target (C,) bytes;
+                 a version 1 file has none (its changes were applied at their times)
 """
 
 from __future__ import annotations
@@ -27,13 +30,13 @@ from hybridnav.errors import HybridNavError
 from hybridnav.io.hdf5 import append_rows, create_appendable, open_checked, read_attr, read_dataset
 from hybridnav.runtime.events import EVENT_NAMES
 from hybridnav.runtime.recorder import EventBlock
-from hybridnav.runtime.rules import Plan
+from hybridnav.runtime.rules import AppliedChange, Plan
 from hybridnav.runtime.scheduler import RunResult
 from hybridnav.world.files import world_from_text
 from hybridnav.world.model import World
 
 SCHEMA = "hybridnav.trajectory"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 _EVENT_COLUMNS: dict[str, tuple[tuple[int, ...], Any, str]] = {
     "t_ms": ((), np.int64, "ms"),
@@ -78,6 +81,13 @@ def write_run(f: h5py.File, result: RunResult, world_attrs: Mapping[str, Any]) -
     )
     plans.create_dataset("checkpoints_m", data=stacked.astype(np.float64))
     plans.create_dataset("reason", data=np.array([p.reason for p in result.plans], dtype="S"))
+    changes = f.create_group("changes")
+    changes.create_dataset("t_ms", data=np.array([c.t_ms for c in result.changes], np.int64))
+    applied = [c.applied_t_ms for c in result.changes]
+    changes.create_dataset("applied_t_ms", data=np.array(applied, dtype=np.int64))
+    for name in ("action", "target"):
+        text = [getattr(c, name) for c in result.changes]
+        changes.create_dataset(name, data=np.array(text, dtype="S") if text else np.zeros(0, "S1"))
     for key, value in world_attrs.items():
         f.attrs[key] = value
     f.attrs["outcome"] = result.outcome
@@ -89,12 +99,14 @@ def write_run(f: h5py.File, result: RunResult, world_attrs: Mapping[str, Any]) -
 
 @dataclass(frozen=True, slots=True, eq=False)
 class TrajectoryRecord:
-    """A trajectory file read back: its attributes, events and plans."""
+    """A trajectory file read back: its attributes, events, plans and applied changes (none
+    from a version 1 file)."""
 
     attrs: dict[str, Any]
     events: EventBlock
     plans: tuple[Plan, ...]
     path: str = "<memory>"
+    changes: tuple[AppliedChange, ...] = ()
 
     def world(self) -> World:
         """The world the run was in, rebuilt from the copy of its file stored in the record."""
@@ -104,6 +116,14 @@ class TrajectoryRecord:
                 f"{self.path}: attribute world_yaml is empty; cannot rebuild the world"
             )
         return world_from_text(text, f"{self.path}:world_yaml")
+
+    def world_as_run(self) -> World:
+        """:meth:`world` with its timed changes at the times the run applied them (a change
+        may have waited for the robot); from a version 1 file, as the world file times them."""
+        from hybridnav.runtime.metrics import as_applied
+
+        world = self.world()
+        return as_applied(world, self.changes) if self.attrs["schema_version"] >= 2 else world
 
 
 def read_trajectory(path: str | Path) -> TrajectoryRecord:
@@ -132,4 +152,24 @@ def read_trajectory(path: str | Path) -> TrajectoryRecord:
             Plan(int(t), checkpoints[offset[i] : offset[i + 1]], reasons[i])
             for i, t in enumerate(t_ms)
         )
-    return TrajectoryRecord(attrs=attrs, events=EventBlock(**columns), plans=plans, path=str(path))
+        changes = _read_changes(f, path)
+    return TrajectoryRecord(
+        attrs=attrs, events=EventBlock(**columns), plans=plans, path=str(path), changes=changes
+    )
+
+
+def _read_changes(f: h5py.File, path: str | Path) -> tuple[AppliedChange, ...]:
+    """The applied changes of a version 2 file (a version 1 file has no ``/changes``)."""
+    if int(f.attrs["schema_version"]) < 2:
+        return ()
+    if "changes" not in f:
+        raise HybridNavError(f"{path}: group /changes is required")
+    g = f["changes"]
+    t_ms, applied = read_dataset(g, "t_ms", path), read_dataset(g, "applied_t_ms", path)
+    action, target = read_dataset(g, "action", path), read_dataset(g, "target", path)
+    if not len(t_ms) == len(applied) == len(action) == len(target):
+        raise HybridNavError(f"{path}: /changes datasets have different lengths")
+    return tuple(
+        AppliedChange(int(t), a.decode(), n.decode(), int(at))
+        for t, at, a, n in zip(t_ms, applied, action, target, strict=True)
+    )

@@ -322,7 +322,13 @@ class _GifWriter:
 
 
 class _Mp4Writer:
-    """matplotlib's ``FFMpegWriter``: every frame rendered in full and piped to ffmpeg."""
+    """matplotlib's ``FFMpegWriter``: every frame rendered in full and piped to ffmpeg.
+
+    ffmpeg writes the file itself: when it fails (a full disk, say) it stops reading frames
+    and exits non-zero.  That is raised as an ``OSError`` with ffmpeg's last line of
+    complaint, so :func:`~hybridnav.io.files.atomic_output` reports one line, instead of a
+    broken pipe and a ``CalledProcessError`` with ffmpeg's whole log.
+    """
 
     def __init__(self, fps: int) -> None:
         from matplotlib import animation
@@ -333,15 +339,39 @@ class _Mp4Writer:
         self._writer.setup(frames.figure, outfile, dpi=dpi)
 
     def grab(self, frames: _Frames) -> None:
-        self._writer.grab_frame()
+        try:
+            self._writer.grab_frame()
+        except BrokenPipeError:
+            self.finish()  # ffmpeg has gone: raises what it said, if it said anything
+            raise
 
     def finish(self) -> None:
-        self._writer.finish()
+        import logging
+        import subprocess
+
+        # matplotlib logs ffmpeg's whole output as a warning when it fails: the error says it
+        log = logging.getLogger("matplotlib.animation")
+        level = log.level
+        log.setLevel(logging.ERROR)
+        try:
+            self._writer.finish()
+        except subprocess.CalledProcessError as err:
+            raise OSError(f"ffmpeg failed: {_last_line(err.stderr)}") from None
+        finally:
+            log.setLevel(level)
 
     def abandon(self) -> None:
-        # close the pipe and let ffmpeg end, so no process is left behind
+        # close the pipe and let ffmpeg end, so no process is left behind (quietly: the error
+        # that got us here is the one to report)
         with contextlib.suppress(Exception):
-            self._writer.finish()
+            self.finish()
+
+
+def _last_line(output: str | bytes | None) -> str:
+    """The last non-empty line of a program's output (``no message`` if there is none)."""
+    text = output.decode(errors="replace") if isinstance(output, bytes) else output or ""
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    return lines[-1] if lines else "no message"
 
 
 def _movie_writer(path: Path, fps: int) -> _GifWriter | _Mp4Writer:

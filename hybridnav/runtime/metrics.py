@@ -1,23 +1,30 @@
 """What one navigation run achieved: outcome, time, path quality, clearance, contacts, replans.
 
 Computed after the run from its recorded events (poses at every event, i.e. at least every
-avoidance tick of 128 ms) and the true world, unknown obstacles included.
+avoidance tick of 128 ms) and the true world, unknown obstacles included, its timed changes
+taken at the times they were applied (a doorway that waited for the robot closed later).
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import asdict, dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
 
-from hybridnav.runtime.rules import REACHED
+from hybridnav.runtime.rules import REACHED, AppliedChange
 from hybridnav.runtime.scheduler import RunResult
 from hybridnav.signals import FloatArray
-from hybridnav.world.geometry import clearance, solid_geometry
-from hybridnav.world.model import World
+from hybridnav.world.geometry import (
+    clearance,
+    point_segment_distance,
+    polygon_edges,
+    solid_geometry,
+)
+from hybridnav.world.model import World, WorldChange
 
 
 @dataclass(frozen=True, slots=True)
@@ -30,8 +37,10 @@ class RunMetrics:
         duration_s: simulated time of the run.
         path_length_m: distance travelled.
         shortest_path_m: a near-shortest collision-free path from start to goal in the world
-            as it was at the end of the run, every static obstacle known (inf if none).
-        path_ratio: ``path_length_m / shortest_path_m`` for a reached goal (None otherwise).
+            as it is at the start (t = 0), every static obstacle present, moving ones ignored
+            (inf if none): the way the robot would take if nothing changed.
+        path_ratio: ``path_length_m / shortest_path_m`` for a reached goal (None otherwise);
+            never below 1 but for the reference's few per cent of grid error.
         min_clearance_m: the smallest gap between the robot's body and any surface (moving
             obstacles included) at the recorded events; 0 at contact.
         contacts: times the robot came into contact with a surface.
@@ -39,6 +48,15 @@ class RunMetrics:
         plan_changes: replans that changed the checkpoints.
         checkpoints_reached: checkpoints passed, the goal included.
         checkpoints_planned: checkpoints of the first plan.
+        shortest_path_final_m: the same from the start in the world after every timed change
+            (the way the robot would take had it known the changes from the start; equal to
+            ``shortest_path_m`` when no change alters the static solids; inf if none; None
+            when not measured, in a document from before it was).
+        changes: every timed change applied, with its scheduled and applied time (not in
+            :meth:`as_dict`, whose values are all scalars; ``metrics.json`` lists them).
+        contact_surfaces: what each contact was with, in order (the surface nearest the
+            robot when it began, e.g. ``walls[3], a jamb of doorway 'lower'``); not in
+            :meth:`as_dict` either.
     """
 
     outcome: str
@@ -53,6 +71,9 @@ class RunMetrics:
     plan_changes: int
     checkpoints_reached: int
     checkpoints_planned: int
+    shortest_path_final_m: float | None = None
+    changes: tuple[AppliedChange, ...] = ()
+    contact_surfaces: tuple[str, ...] = ()
 
     @property
     def reached(self) -> bool:
@@ -60,11 +81,67 @@ class RunMetrics:
         return self.outcome == REACHED
 
     def as_dict(self) -> dict[str, Any]:
-        """JSON-ready (an infinite shortest path becomes None)."""
-        doc = asdict(self)
-        if not math.isfinite(self.shortest_path_m):
-            doc["shortest_path_m"] = None
+        """The scalar figures, JSON-ready (an infinite shortest path becomes None)."""
+        doc = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in _LISTS}
+        for key in ("shortest_path_m", "shortest_path_final_m"):
+            if doc[key] is not None and not math.isfinite(doc[key]):
+                doc[key] = None
         return doc
+
+
+_LISTS = ("changes", "contact_surfaces")
+
+
+def _surfaces(world: World, t_ms: int) -> list[tuple[str, Callable[[FloatArray], float]]]:
+    """Every surface of ``world`` at ``t_ms`` by name, with the distance to it from a point."""
+
+    def edges(segments: FloatArray) -> Callable[[FloatArray], float]:
+        return lambda xy: float(point_segment_distance(xy, segments).min())
+
+    def disc(centre: FloatArray, radius_m: float) -> Callable[[FloatArray], float]:
+        return lambda xy: float(np.hypot(*(xy[0] - centre)) - radius_m)
+
+    at = world.at(t_ms)
+    doors = list(at.doorways)
+    named: list[tuple[str, Callable[[FloatArray], float]]] = [
+        ("the outer wall", edges(at.bounds.edges()))
+    ]
+    for i, wall in enumerate(at.walls):
+        jambs = [
+            d.name
+            for d in doors
+            if point_segment_distance(wall.polygon_m, polygon_edges(d.polygon_m)).min() < 1e-6
+        ]
+        jamb = f", a jamb of doorway {jambs[0]!r}" if jambs else ""
+        named.append((f"walls[{i}]{jamb}", edges(polygon_edges(wall.polygon_m))))
+    for d in doors:
+        if not d.is_open:
+            named.append((f"the closed doorway {d.name!r}", edges(polygon_edges(d.polygon_m))))
+    for o in at.obstacles:
+        if o.present and o.shape == "circle":
+            named.append((f"the obstacle {o.name!r}", disc(o.center_m, o.radius_m)))
+        elif o.present:
+            named.append((f"the obstacle {o.name!r}", edges(polygon_edges(o.polygon_m))))
+    for m in at.moving_obstacles:
+        centre = np.asarray(m.path.position_m(float(t_ms)), dtype=np.float64)
+        named.append((f"the moving obstacle {m.name!r}", disc(centre, m.radius_m)))
+    return named
+
+
+def contact_surfaces(
+    world: World, t_ms: FloatArray, xy_m: FloatArray, contact: FloatArray
+) -> tuple[str, ...]:
+    """What each contact (a run of events flagged ``contact``) was with: the surface nearest
+    the robot at the first event of it, in the world as it was then."""
+    flags = np.asarray(contact, dtype=bool)
+    onsets = np.flatnonzero(flags & ~np.concatenate(([False], flags[:-1])))
+    xy_m = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
+    touched = []
+    for k in onsets:
+        named = _surfaces(world, int(t_ms[k]))
+        point = xy_m[k : k + 1]
+        touched.append(min(named, key=lambda item: item[1](point))[0])
+    return tuple(touched)
 
 
 def body_clearance_m(
@@ -88,16 +165,30 @@ def body_clearance_m(
     return np.asarray(gap - radius_m, dtype=np.float64)
 
 
-def shortest_reference_m(world: World, radius_m: float) -> float:
-    """A near-shortest collision-free path length from the world's start to its goal, in the
-    world after all its changes with every static obstacle present (moving ones ignored)."""
-    from dataclasses import replace
+def as_applied(world: World, changes: tuple[AppliedChange, ...]) -> World:
+    """``world`` with its timed changes at the times they were applied (those never applied
+    left out), so that ``world.at(t)`` is the world as the robot met it at ``t``."""
+    timed = [WorldChange(c.applied_t_ms, c.action, c.target) for c in changes]  # type: ignore[arg-type]
+    return replace(world, changes=tuple(sorted(timed, key=lambda c: c.t_ms)))
 
+
+def shortest_reference_m(world: World, radius_m: float, final: bool = False) -> float:
+    """A near-shortest collision-free path length from the world's start to its goal, with
+    every static obstacle present (moving ones ignored), in the world as it is at the start
+    (t = 0, changes at 0 made), or with ``final`` after every timed change."""
     from hybridnav.plan.grid import shortest_path_length_m
 
-    final = world.at(np.iinfo(np.int64).max)
-    final = replace(final, moving_obstacles=())
-    return float(shortest_path_length_m(final, world.start.xy_m, world.goal_m, radius_m))
+    at = world.at(np.iinfo(np.int64).max if final else 0)
+    at = replace(at, moving_obstacles=())
+    return float(shortest_path_length_m(at, world.start.xy_m, world.goal_m, radius_m))
+
+
+def _changes_solids(world: World) -> bool:
+    """Whether the world's timed changes, all made, alter its static solids."""
+    start, end = world.at(0), world.at(np.iinfo(np.int64).max)
+    doors = [d.is_open for d in start.doorways] != [d.is_open for d in end.doorways]
+    present = [o.present for o in start.obstacles] != [o.present for o in end.obstacles]
+    return doors or present
 
 
 def run_metrics(
@@ -107,14 +198,24 @@ def run_metrics(
     t_ms: FloatArray,
     xy_m: FloatArray,
     shortest_path_m: float | None = None,
+    shortest_path_final_m: float | None = None,
+    contact: FloatArray | None = None,
 ) -> RunMetrics:
     """The metrics of a run from its result and its recorded event times and positions.
 
-    ``shortest_path_m`` can be passed when it is already known (many seeds, one world).
+    ``shortest_path_m`` and ``shortest_path_final_m`` can be passed when already known (many
+    seeds, one world).  The clearance sees each timed change from when it was applied.  With
+    the events' ``contact`` flags, the metrics name what each contact was with.
     """
     shortest = shortest_reference_m(world, radius_m) if shortest_path_m is None else shortest_path_m
+    if shortest_path_final_m is not None:
+        shortest_final = shortest_path_final_m
+    elif _changes_solids(world):
+        shortest_final = shortest_reference_m(world, radius_m, final=True)
+    else:
+        shortest_final = shortest
     reached = result.outcome == REACHED
-    gaps = body_clearance_m(world, t_ms, xy_m, radius_m)
+    gaps = body_clearance_m(as_applied(world, result.changes), t_ms, xy_m, radius_m)
     changes = sum(
         not np.array_equal(a.checkpoints_m, b.checkpoints_m)
         for a, b in itertools.pairwise(result.plans)
@@ -136,4 +237,11 @@ def run_metrics(
         plan_changes=int(changes),
         checkpoints_reached=int(result.checkpoints_reached),
         checkpoints_planned=len(result.plans[0].checkpoints_m) if result.plans else 0,
+        shortest_path_final_m=shortest_final,
+        changes=result.changes,
+        contact_surfaces=(
+            ()
+            if contact is None
+            else contact_surfaces(as_applied(world, result.changes), t_ms, xy_m, contact)
+        ),
     )

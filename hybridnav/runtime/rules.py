@@ -2,8 +2,9 @@
 
 What the architecture of Fig. 1 does between its modules is written here once: which
 checkpoint is active and how the robot senses it (§2.2), when a checkpoint and the goal count
-as reached, when the planner is asked again (at the start, after a world change that alters
-what it knows, when progress stalls), how contacts count, and how a run ends.  The event-driven
+as reached, when a timed world change happens (a solid it adds waits until the robot is out of
+its way), when the planner is asked again (at the start, after a world change that alters what
+it knows, when progress stalls), how contacts count, and how a run ends.  The event-driven
 :class:`~hybridnav.runtime.scheduler.Runtime` and the gymnasium environment
 (:mod:`hybridnav.envs.navigation`) both drive a :class:`RunRules` and restate none of it; the
 §3.1 protocol's compiled training loop (:mod:`hybridnav.trials._kernel`) is the one compiled
@@ -21,7 +22,8 @@ from hybridnav.errors import HybridNavError, check_number
 from hybridnav.protocols import Planner
 from hybridnav.robot.sensing import sense_checkpoint
 from hybridnav.robot.spec import RobotSpec
-from hybridnav.signals import Checkpoints, Observation, Pose, SensoryInput
+from hybridnav.signals import Checkpoints, FloatArray, Observation, Pose, SensoryInput
+from hybridnav.world.geometry import point_in_polygon, point_segment_distance, polygon_edges
 from hybridnav.world.model import World, WorldChange
 
 REACHED = "reached"
@@ -54,6 +56,9 @@ class RuntimeSettings:
         progress_m: the approach that counts as progress.
         stop_on_contact: end the run with outcome ``collided`` at the first contact (false:
             count contacts and carry on, as the robot's bumper-less body slides off).
+        change_clearance_m: a timed change that adds a solid (a doorway closing, an obstacle
+            appearing) waits while its solid lies within this of the robot's body, and is
+            tried again at every obstacle-avoidance tick (:meth:`RunRules.take_changes`).
     """
 
     reach_period_ms: int = 1024
@@ -66,6 +71,7 @@ class RuntimeSettings:
     no_progress_ms: int = 15360
     progress_m: float = 0.01
     stop_on_contact: bool = False
+    change_clearance_m: float = 0.005
 
     def check(self, substep_ms: int, world: World | None = None) -> None:
         """Every period and world-change time must be a positive multiple of the substep."""
@@ -81,6 +87,7 @@ class RuntimeSettings:
         check_number("runtime.checkpoint_step_cap", self.checkpoint_step_cap, ge=0, integer=True)
         check_number("runtime.no_progress_ms", self.no_progress_ms, ge=0, integer=True)
         check_number("runtime.progress_m", self.progress_m, gt=0)
+        check_number("runtime.change_clearance_m", self.change_clearance_m, ge=0)
         for name in ("learn", "stop_on_contact"):
             if not isinstance(getattr(self, name), bool):
                 raise HybridNavError(
@@ -195,20 +202,83 @@ def known_solids_differ(before: World, after: World) -> bool:
     return doors or obstacles
 
 
+@dataclass(frozen=True, slots=True)
+class AppliedChange:
+    """A timed change as it happened: scheduled at ``t_ms``, applied at ``applied_t_ms``.
+
+    The two differ when the change added a solid that the robot stood in the way of
+    (:meth:`RunRules.take_changes`).
+    """
+
+    t_ms: int
+    action: str
+    target: str
+    applied_t_ms: int
+
+    @property
+    def delay_ms(self) -> int:
+        """How long the change waited for the robot [ms] (0: applied on time)."""
+        return self.applied_t_ms - self.t_ms
+
+    @property
+    def change(self) -> WorldChange:
+        """The change as the world file schedules it."""
+        return WorldChange(self.t_ms, self.action, self.target)  # type: ignore[arg-type]
+
+    def as_dict(self) -> dict[str, int | str]:
+        """``t_ms``, ``action``, ``target``, ``applied_t_ms`` and ``delay_ms``, JSON-ready."""
+        return {
+            "t_ms": self.t_ms,
+            "action": self.action,
+            "target": self.target,
+            "applied_t_ms": self.applied_t_ms,
+            "delay_ms": self.delay_ms,
+        }
+
+
+def added_solid_near(world: World, change: WorldChange, xy_m: FloatArray, reach_m: float) -> bool:
+    """Whether ``change`` adds to ``world`` a solid that comes within ``reach_m`` of ``xy_m``.
+
+    Closing an open doorway fills its polygon and adding an absent obstacle puts its disc or
+    polygon there; opening, removing, and a change that leaves its target as it is add none.
+    """
+    polygon: FloatArray | None = None
+    if change.action == "close":
+        for door in world.doorways:
+            if door.name == change.target and door.is_open:
+                polygon = door.polygon_m
+    elif change.action == "add":
+        for obstacle in world.obstacles:
+            if obstacle.name != change.target or obstacle.present:
+                continue
+            if obstacle.shape == "circle":
+                gap = math.dist(obstacle.center_m, xy_m) - obstacle.radius_m
+                return bool(gap < reach_m)
+            polygon = obstacle.polygon_m
+    if polygon is None:
+        return False
+    point = np.asarray(xy_m, dtype=np.float64).reshape(1, 2)
+    if point_in_polygon(point, polygon)[0]:
+        return True
+    return bool(point_segment_distance(point, polygon_edges(polygon)).min() < reach_m)
+
+
 @dataclass(slots=True, eq=False)
 class RunRules:
     """One run's state under the rules: the plans, the active checkpoint, contacts, the outcome.
 
     A driver (the runtime's event loop, or the gymnasium environment) owns the simulator
-    and the modules; it tells the rules what happened (:meth:`moved`, :meth:`world_changed`)
-    and asks them what to do (:meth:`plan`, :meth:`reach_tick`, :meth:`sense`,
-    :meth:`stalled`, :meth:`stopped`).
+    and the modules; it tells the rules what happened (:meth:`moved`) and asks them what to
+    do (:meth:`take_changes` at :meth:`next_change_ms`, :meth:`plan`, :meth:`reach_tick`,
+    :meth:`sense`, :meth:`stalled`, :meth:`stopped`).
 
     Attributes:
         planner: asked for checkpoints on the known world.
-        robot: how checkpoints are sensed.
-        settings: tolerances, the step cap, the progress watch, ``stop_on_contact``.
-        world: the world as it is now (timed changes applied as they happen).
+        robot: how checkpoints are sensed; its body's radius for the world changes.
+        settings: tolerances, the step cap, the progress watch, ``stop_on_contact``,
+            ``change_clearance_m``.
+        world: the world as it is now (timed changes applied as they happen); its
+            ``changes`` are the schedule, which :meth:`take_changes` works through.
         sense_rng: the checkpoint sensing's noise (two standard normals per sensing).
         plans: every plan, in order; the last is in force.
         checkpoint_index: the active checkpoint's index in the plan in force.
@@ -219,6 +289,10 @@ class RunRules:
         path_length_m: distance travelled, summed over the observations.
         outcome: ``unreachable`` (an empty plan) or ``collided`` (``stop_on_contact``) once
             the rules end the run; the driver decides ``reached`` and ``timeout``.
+        changes: every timed change applied so far, in order, with when it was applied.
+        scheduled: timed changes not yet due, in time order.
+        waiting: changes that came due but wait for the robot to clear their solid.
+        retry_ms: when the waiting changes are tried again (the next avoidance tick).
     """
 
     planner: Planner
@@ -236,9 +310,14 @@ class RunRules:
     in_contact: bool = False
     path_length_m: float = 0.0
     outcome: str | None = None
+    changes: list[AppliedChange] = field(default_factory=list)
+    scheduled: list[WorldChange] = field(init=False)
+    waiting: list[WorldChange] = field(default_factory=list)
+    retry_ms: int = 0
 
     def __post_init__(self) -> None:
         self.progress = ProgressWatch(self.settings.no_progress_ms, self.settings.progress_m)
+        self.scheduled = sorted(self.world.changes, key=lambda c: c.t_ms)
 
     @property
     def checkpoints(self) -> Checkpoints:
@@ -260,14 +339,48 @@ class RunRules:
                 self.outcome = COLLIDED
         self.in_contact = obs.contact
 
-    def world_changed(self, change: WorldChange) -> bool:
-        """Apply a timed change to the world; whether the planner must hear of it.
+    def next_change_ms(self) -> int | None:
+        """When the driver must next call :meth:`take_changes` (None: no change is left)."""
+        if self.waiting:
+            return min(self.retry_ms, self.scheduled[0].t_ms) if self.scheduled else self.retry_ms
+        return self.scheduled[0].t_ms if self.scheduled else None
 
-        The driver applies the same change to its simulator backend.
+    def take_changes(self, pose: Pose, now_ms: int) -> tuple[list[WorldChange], bool]:
+        """The timed changes that happen at ``now_ms``, applied to the rules' world; and
+        whether the planner must hear of them.
+
+        The rule: a change comes due at its time.  One that adds a solid (a doorway closing,
+        an obstacle appearing) waits while that solid lies within ``change_clearance_m`` of
+        the robot's body at ``pose``, so that nothing ever closes on the robot; it is tried
+        again at the next obstacle-avoidance tick (and at any other change's time) and applied
+        as soon as the robot is clear.  Opening and removing never wait.  A change that comes
+        due for a doorway or obstacle whose earlier change is still waiting replaces it (a
+        doorway that was to close and open again while the robot stood in it stays open).
+        Each applied change is recorded in :attr:`changes` with its delay; the driver applies
+        the changes returned to its simulator backend, in order.
         """
-        known_before = self.world.known()
-        self.world = self.world.apply(change)
-        return known_solids_differ(known_before, self.world.known())
+        while self.scheduled and self.scheduled[0].t_ms <= now_ms:
+            due = self.scheduled.pop(0)
+            key = _change_key(due)
+            self.waiting = [c for c in self.waiting if _change_key(c) != key]
+            self.waiting.append(due)
+        if not self.waiting:
+            return [], False
+        before = self.world
+        reach_m = self.robot.radius_m + self.settings.change_clearance_m
+        applied, waiting = [], []
+        for change in self.waiting:
+            if added_solid_near(self.world, change, pose.xy_m, reach_m):
+                waiting.append(change)
+                continue
+            self.world = self.world.apply(change)
+            self.changes.append(AppliedChange(change.t_ms, change.action, change.target, now_ms))
+            applied.append(change)
+        self.waiting = waiting
+        period = self.settings.avoid_period_ms
+        self.retry_ms = (now_ms // period + 1) * period
+        replan = bool(applied) and known_solids_differ(before.known(), self.world.known())
+        return applied, replan
 
     def plan(self, pose: Pose, now_ms: int, reason: str) -> Checkpoints:
         """Ask the planner from ``pose``; a changed plan starts at its first checkpoint.
@@ -332,3 +445,8 @@ class RunRules:
         return self.goal_reached and (
             max(abs(wheels.left_mps), abs(wheels.right_mps)) < self.settings.stop_speed_mps
         )
+
+
+def _change_key(change: WorldChange) -> tuple[bool, str]:
+    """What a change acts on: a doorway (close, open) or an obstacle (add, remove), by name."""
+    return change.action in ("close", "open"), change.target

@@ -1,7 +1,8 @@
 """Runtime: the paper's asynchronous modules on one event queue (§2.1, §2.5).
 
 Target reaching ticks every ``reach_period_ms`` (1024 ms in the paper), obstacle avoidance
-every ``avoid_period_ms`` (128 ms), the planner at start-up and after every world change.
+every ``avoid_period_ms`` (128 ms), the planner at start-up and after every world change; the
+world's timed changes come when the rules say (a solid waits for the robot to clear it).
 Whenever a module emits a command, fusion updates the one motor command the backend holds
 until the next event.  Time is integer milliseconds throughout.  What happens between the
 modules (the active checkpoint, the goal, replanning, outcomes) is :mod:`hybridnav.runtime.rules`.
@@ -30,12 +31,13 @@ from hybridnav.runtime.rules import (
     PLAN_WORLD_CHANGE,
     REACHED,
     TIMEOUT,
+    AppliedChange,
     Plan,
     RunRules,
     RuntimeSettings,
 )
 from hybridnav.signals import STOP, Observation, Pose, egocentric
-from hybridnav.world.model import World, WorldChange
+from hybridnav.world.model import World
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -52,6 +54,8 @@ class RunResult:
         path_length_m: distance travelled (sum over recorded events).
         plans: every plan, in order.
         events: the event rows, when the recorder kept them in memory.
+        changes: every timed change applied, in order, with its scheduled and applied time
+            (a change still waiting for the robot at the end is not among them).
     """
 
     outcome: str
@@ -62,6 +66,7 @@ class RunResult:
     path_length_m: float
     plans: tuple[Plan, ...]
     events: EventBlock | None = None
+    changes: tuple[AppliedChange, ...] = ()
 
     @property
     def replans(self) -> int:
@@ -165,8 +170,10 @@ class RuntimeRun:
         self.outcome: str | None = None
         """``reached``, ``unreachable`` or ``collided`` once the run has ended (else None)."""
         self.queue = EventQueue()
-        for change in world.changes:
-            self.queue.push(change.t_ms, EventKind.WORLD, change)
+        # one world event at a time, when the rules next have a change to take or retry
+        first_change_ms = self.rules.next_change_ms()
+        if first_change_ms is not None:
+            self.queue.push(first_change_ms, EventKind.WORLD)
         self.queue.push(0, EventKind.PLANNER, PLAN_START)
         self.queue.push(0, EventKind.REACH)
         self.queue.push(0, EventKind.AVOID)
@@ -213,6 +220,7 @@ class RuntimeRun:
             path_length_m=rules.path_length_m,
             plans=tuple(rules.plans),
             events=self.recorder.events() if self._keep else None,
+            changes=tuple(rules.changes),
         )
 
     # -- event handling -----------------------------------------------------------------------
@@ -237,10 +245,14 @@ class RuntimeRun:
             if not len(self.rules.plan(self.obs.pose, now_ms, str(payload))):
                 self.c_p = self.c_o = self.motor = STOP  # no way to the goal: stop here
         else:
-            assert isinstance(payload, WorldChange)
-            rt.sim.apply(payload)
-            if self.rules.world_changed(payload):
+            applied, replan = self.rules.take_changes(self.obs.pose, now_ms)
+            for change in applied:
+                rt.sim.apply(change)
+            if replan:
                 self.queue.push(now_ms, EventKind.PLANNER, PLAN_WORLD_CHANGE)
+            next_ms = self.rules.next_change_ms()
+            if next_ms is not None:
+                self.queue.push(next_ms, EventKind.WORLD)
 
     def _reach(self, now_ms: int) -> None:
         """The target-reaching tick: learn from the last move, pick the checkpoint, emit c_p."""

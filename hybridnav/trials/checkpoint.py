@@ -118,3 +118,14 @@ def _read_checkpoint(
             for i in range(len(steps))
         ]
     return state
+
+
+def checkpoint_origin(path: str | Path) -> tuple[str, int]:
+    """A checkpoint's fingerprint (the settings it was trained with) and its step, read cheaply
+    so a resume is checked before any work."""
+    path = Path(path)
+    try:
+        with open_checked(path, CHECKPOINT_SCHEMA, CHECKPOINT_VERSION) as f:
+            return str(read_attr(f, "fingerprint", path)), int(read_attr(f, "steps_done", path))
+    except (OSError, RuntimeError, KeyError, ValueError, TypeError) as err:
+        raise HybridNavError(f"{path}: unreadable checkpoint ({err})") from err

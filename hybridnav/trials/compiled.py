@@ -206,6 +206,14 @@ class CompiledKinematic:
     label: str = ""
     sim: str = "kinematic"
 
+    @staticmethod
+    def compiles_first() -> bool:
+        """Whether the first trial will compile the kernels (no cached machine code yet)."""
+        from hybridnav._numba_cache import needs_compiling
+        from hybridnav.trials._kernel import test_kernel, train_kernel
+
+        return needs_compiling(train_kernel, test_kernel)
+
     def engine(
         self, model: EkmModel, protocol: ProtocolSettings, streams: TrialStreams
     ) -> CompiledEngine:

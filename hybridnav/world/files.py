@@ -7,11 +7,14 @@ this code.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
+import numpy.typing as npt
 import yaml
 
 from hybridnav.errors import HybridNavError, closest
@@ -21,7 +24,7 @@ from hybridnav.world.geometry import (
     box_polygon,
     inside_solid,
     point_in_polygon,
-    polygon_self_intersects,
+    polygon_edges,
     signed_area,
     solid_geometry,
     thick_segment_polygon,
@@ -37,10 +40,22 @@ from hybridnav.world.model import (
     World,
     WorldChange,
 )
-from hybridnav.world.reader import REQUIRED, FieldReader, StrictLoader, show
+from hybridnav.world.reader import REQUIRED, FieldReader, load_yaml, show, suggest
 
 SCHEMA = "hybridnav.world"
 SCHEMA_VERSION = 1
+
+MAX_WORLD_BYTES = 256 * 1024
+"""The largest world file (or trajectory copy of one) that is read, checked before parsing: the
+shipped worlds have 2 KB, 256 KiB holds about 4000 walls, and a file at the limit loads in well
+under a second (``benchmarks/bench_world_load.py``)."""
+MAX_WORLD_VALUES = 100_000
+"""The most values (numbers, strings, lists, mappings) a world file may hold, counting each
+YAML alias as a copy of its anchor's value: bounds an alias bomb as the size bounds a file."""
+MAX_POLYGON_POINTS = 1000
+"""The most points of a polygon obstacle: its edges are checked pairwise for crossings."""
+MAX_CHECKPOINTS = 1000
+"""The most fixed checkpoints: each is checked against every edge of every solid."""
 
 _TOP_KEYS = (
     "schema", "schema_version", "name", "description", "bounds_m", "ir_reflectance", "walls",
@@ -84,6 +99,88 @@ def _wall(r: FieldReader, reflectance: float) -> Wall:
     return Wall(polygon, r.number("ir_reflectance", reflectance, unit=True))
 
 
+_SEGMENT_SET, _BOX_SET = frozenset(_SEGMENT_KEYS), frozenset(_BOX_KEYS)
+_SEGMENT_NEEDS, _BOX_NEEDS = frozenset(_SEGMENT_KEYS[:3]), frozenset(_BOX_KEYS[:2])
+_BIG = 2.0**1000  # an int beyond this goes the slow way (float() of 10**400 overflows)
+
+
+def _plain(value: Any) -> bool:
+    """A finite int or float, of the types YAML makes (no bool, no numpy scalar)."""
+    kind = type(value)
+    return (kind is float and math.isfinite(value)) or (kind is int and -_BIG < value < _BIG)
+
+
+def _plain_pair(value: Any) -> bool:
+    return type(value) is list and len(value) == 2 and _plain(value[0]) and _plain(value[1])
+
+
+def _box_polygons(center_m: FloatArray, size_m: FloatArray, angle_rad: FloatArray) -> FloatArray:
+    """:func:`box_polygon` of ``N`` boxes at once, ``(N, 4, 2)``: the same arithmetic (the
+    rotation is a batched matmul, which rounds as the single one does)."""
+    w, h = size_m[:, 0] / 2.0, size_m[:, 1] / 2.0
+    corners = np.stack([np.stack(xy, axis=1) for xy in ((-w, -h), (w, -h), (w, h), (-w, h))], 1)
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    rotation = np.stack([np.stack([c, s], axis=1), np.stack([-s, c], axis=1)], axis=1)
+    return np.asarray(corners @ rotation + center_m[:, None, :], dtype=np.float64)
+
+
+def _plain_wall(d: Mapping[Any, Any], reflectance: float) -> tuple[str, Any, Any, Any] | None:
+    """``(form, *values)`` of a wall :func:`_wall` surely accepts as it is, else ``None``: the
+    keys of one form, lists of two finite numbers, sizes > 0, a length well above zero."""
+    keys = d.keys()
+    if "ir_reflectance" in keys:
+        own = d["ir_reflectance"]
+        if not (_plain(own) and 0 < own <= 1):
+            return None
+    if _SEGMENT_NEEDS <= keys <= _SEGMENT_SET:
+        a, b, t = d["from_m"], d["to_m"], d["thickness_m"]
+        if not (_plain_pair(a) and _plain_pair(b) and _plain(t) and t > 0):
+            return None
+        dx, dy = float(b[0]) - float(a[0]), float(b[1]) - float(a[1])
+        # far from _wall's zero length (< 1e-12); a shorter one gets its exact test and message
+        return ("segment", a, b, t) if abs(dx) >= 1e-11 or abs(dy) >= 1e-11 else None
+    if _BOX_NEEDS <= keys <= _BOX_SET:
+        c, size, angle = d["center_m"], d["size_m"], d.get("angle_rad", 0.0)
+        if _plain_pair(c) and _plain_pair(size) and size[0] > 0 and size[1] > 0 and _plain(angle):
+            return ("box", c, size, angle)
+    return None
+
+
+def _walls(readers: list[FieldReader], reflectance: float) -> tuple[Wall, ...]:
+    """Every wall, as :func:`_wall` builds it.
+
+    A plainly valid wall (:func:`_plain_wall`) joins the others of its form in one numpy pass;
+    any other goes through :func:`_wall` in file order, so an error is still the one-wall
+    message of the first wrong wall.  Thousands of walls then take milliseconds, not a second.
+    """
+    walls: list[Wall | None] = []
+    plain: dict[str, list[tuple[int, Any, Any, Any, float]]] = {"segment": [], "box": []}
+    for i, r in enumerate(readers):
+        found = _plain_wall(r.data, reflectance)
+        if found is None:
+            walls.append(_wall(r, reflectance))
+            continue
+        form, *values = found
+        plain[form].append((i, *values, float(r.data.get("ir_reflectance", reflectance))))
+        walls.append(None)
+    for form, rows in plain.items():
+        if not rows:
+            continue
+        first = np.array([row[1] for row in rows], dtype=np.float64)
+        second = np.array([row[2] for row in rows], dtype=np.float64)
+        third = np.array([row[3] for row in rows], dtype=np.float64)
+        if form == "segment":  # thick_segment_polygon
+            a, b = first, second
+            length = np.linalg.norm(b - a, axis=1)
+            angle = np.arctan2(b[:, 1] - a[:, 1], b[:, 0] - a[:, 0])
+            polygons = _box_polygons((a + b) / 2.0, np.stack([length, third], axis=1), angle)
+        else:
+            polygons = _box_polygons(first, second, third)
+        for row, polygon in zip(rows, polygons, strict=True):
+            walls[row[0]] = Wall(polygon.copy(), row[4])
+    return tuple(cast(list[Wall], walls))
+
+
 def _doorway(r: FieldReader, reflectance: float) -> Doorway:
     r.check_keys(("name", "open", *_SEGMENT_KEYS))
     a, b, polygon = _segment(r)
@@ -97,9 +194,43 @@ def _doorway(r: FieldReader, reflectance: float) -> Doorway:
     )
 
 
+def _self_intersects(polygon_m: FloatArray) -> bool:
+    """:func:`polygon_self_intersects` over every pair of edges at once.
+
+    The same pairs, the same arithmetic (that of :func:`segments_intersect`), so the same
+    answer; but in numpy blocks of edges against the edges after them instead of a Python call
+    per pair (the n**2 / 2 calls of a 1000-point polygon take seconds).
+    """
+    edges = polygon_edges(np.asarray(polygon_m, dtype=np.float64))
+    n = len(edges)
+    start, along = edges[:, :2], edges[:, 2:] - edges[:, :2]
+    low, high = 1e-9, 1 - 1e-9
+    rows = max(1, (1 << 18) // n)
+    for first in range(0, n - 2, rows):
+        i = np.arange(first, min(first + rows, n - 2))[:, None]
+        j = np.arange(first + 2, n)[None, :]
+        paired = (j >= i + 2) & ((i != 0) | (j != n - 1))  # non-adjacent edges
+        r, s = along[i[:, 0], None, :], along[None, first + 2 :, :]
+        denom = r[..., 0] * s[..., 1] - r[..., 1] * s[..., 0]
+        qp = start[None, first + 2 :, :] - start[i[:, 0], None, :]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (qp[..., 0] * s[..., 1] - qp[..., 1] * s[..., 0]) / denom
+            u = (qp[..., 0] * r[..., 1] - qp[..., 1] * r[..., 0]) / denom
+        crossing = (np.abs(denom) >= _TINY) & (low < t) & (t < high) & (low < u) & (u < high)
+        if (crossing & paired).any():
+            return True
+    return False
+
+
 def _polygon(r: FieldReader) -> FloatArray:
     polygon = r.points("points_m", minimum=3)
-    if polygon_self_intersects(polygon):
+    if len(polygon) > MAX_POLYGON_POINTS:
+        raise r.error(
+            f"expected at most {MAX_POLYGON_POINTS} points (see Limits in docs/worlds.md), "
+            f"got {len(polygon)}",
+            "points_m",
+        )
+    if _self_intersects(polygon):
         raise r.error(f"expected a simple polygon, got {show(polygon)} (edges cross)", "points_m")
     area = signed_area(polygon)
     if abs(area) < _TINY:
@@ -166,7 +297,7 @@ def _change(r: FieldReader, doorways: list[str], obstacles: list[str]) -> WorldC
     r.check_keys(("t_ms", "action", "doorway", "obstacle"))
     t_ms = r.integer("t_ms", expected="an integer >= 0 (milliseconds)")
     if t_ms < 0:
-        raise r.error(f"expected an integer >= 0 (milliseconds), got {t_ms}", "t_ms")
+        raise r.error(f"expected an integer >= 0 (milliseconds), got {show(t_ms)}", "t_ms")
     action = r.choice("action", tuple(_CHANGE_TARGET))
     key = _CHANGE_TARGET[action]
     r.check_keys(("t_ms", "action", key), f"a {action!r} change")
@@ -174,30 +305,71 @@ def _change(r: FieldReader, doorways: list[str], obstacles: list[str]) -> WorldC
     names = doorways if key == "doorway" else obstacles
     if target not in names:
         noun = "a doorway" if key == "doorway" else "a static obstacle"
-        raise r.error(f"expected the name of {noun}, got {target!r}{closest(target, names)}", key)
+        hint = suggest(target, names)
+        raise r.error(f"expected the name of {noun}, got {show(target)}{hint}", key)
     return WorldChange(t_ms=t_ms, action=cast(ChangeAction, action), target=target)
+
+
+def _checkpoints(top: FieldReader) -> FloatArray:
+    checkpoints = top.points("checkpoints_m", [])
+    if len(checkpoints) > MAX_CHECKPOINTS:
+        raise top.error(
+            f"expected at most {MAX_CHECKPOINTS} points (see Limits in docs/worlds.md), "
+            f"got {len(checkpoints)}",
+            "checkpoints_m",
+        )
+    return checkpoints
 
 
 def _check_unique(readers: list[FieldReader], names: list[str], seen: dict[str, str]) -> None:
     for reader, name in zip(readers, names, strict=True):
         if name in seen:
-            raise reader.error(f"expected a unique name, got {name!r} again ({seen[name]})", "name")
+            message = f"expected a unique name, got {show(name)} again ({seen[name]})"
+            raise reader.error(message, "name")
         seen[name] = reader.path
+
+
+def _inside_polygons(points_m: FloatArray, polygons: list[FloatArray]) -> npt.NDArray[np.bool_]:
+    """:func:`point_in_polygon` of every point ``(P, 2)`` in every polygon at once: ``(P, K)``.
+
+    The same even-odd test with the same arithmetic, edge by edge, so the same answers; but one
+    pass over all the edges instead of a numpy call per polygon (a world of 3000 walls).
+    """
+    points = np.asarray(points_m, dtype=np.float64).reshape(-1, 2)
+    if not polygons:
+        return np.zeros((len(points), 0), dtype=bool)
+    a = np.concatenate(polygons).astype(np.float64, copy=False)
+    counts = np.array([len(p) for p in polygons])
+    starts = np.cumsum(counts) - counts
+    after = np.arange(1, len(a) + 1)
+    after[starts + counts - 1] = starts  # each polygon's last vertex joins its first
+    b = a[after]
+    dy = np.where(np.abs(b[:, 1] - a[:, 1]) < _TINY, _TINY, b[:, 1] - a[:, 1])
+    inside = np.empty((len(points), len(polygons)), dtype=bool)
+    rows = max(1, 1_000_000 // len(a))  # points per pass, to bound the (rows, edges) arrays
+    for first in range(0, len(points), rows):
+        p = points[first : first + rows, None, :]
+        straddles = (a[:, 1] > p[..., 1]) != (b[:, 1] > p[..., 1])
+        x_cross = a[:, 0] + (p[..., 1] - a[:, 1]) * (b[:, 0] - a[:, 0]) / dy
+        crossings = np.add.reduceat(straddles & (p[..., 0] < x_cross), starts, axis=1, dtype=int)
+        inside[first : first + rows] = crossings % 2 == 1
+    return inside
 
 
 def _solid_at(world: World, xy: FloatArray) -> str:
     """Which solid contains ``xy``, for the message."""
-    for i, wall in enumerate(world.walls):
-        if point_in_polygon(xy, wall.polygon_m)[0]:
-            return f"walls[{i}]"
-    for door in world.doorways:
-        if not door.is_open and point_in_polygon(xy, door.polygon_m)[0]:
-            return f"the closed doorway {door.name!r}"
+    walls = _inside_polygons(xy, [w.polygon_m for w in world.walls])[0]
+    if walls.any():
+        return f"walls[{int(np.argmax(walls))}]"
+    closed = [door for door in world.doorways if not door.is_open]
+    doors = _inside_polygons(xy, [door.polygon_m for door in closed])[0]
+    if doors.any():
+        return f"the closed doorway {show(closed[int(np.argmax(doors))].name)}"
     for o in world.obstacles:
         if o.present and o.shape == "circle" and np.linalg.norm(xy - o.center_m) < o.radius_m:
-            return f"the obstacle {o.name!r}"
+            return f"the obstacle {show(o.name)}"
         if o.present and o.shape == "polygon" and point_in_polygon(xy, o.polygon_m)[0]:
-            return f"the obstacle {o.name!r}"
+            return f"the obstacle {show(o.name)}"
     return "a solid"
 
 
@@ -205,13 +377,19 @@ def _check_free(world: World) -> None:
     """Start, goal and checkpoints must be inside the bounds and outside every solid at t = 0."""
     places = [("start.xy_m", world.start.xy_m), ("goal_m", world.goal_m)]
     places += [(f"checkpoints_m[{i}]", c) for i, c in enumerate(world.checkpoints_m)]
-    geometry = solid_geometry(world)
     b = world.bounds
-    for where, xy in places:
+    points = np.array([xy for _, xy in places], dtype=np.float64)
+    # inside_solid tests the bounds and the discs; every polygon is tested in one pass
+    others = solid_geometry(replace(world, walls=()))
+    bounds_xy = np.array([b.x_min_m, b.y_min_m, b.x_max_m, b.y_max_m])
+    blocked = np.asarray(inside_solid(points, replace(others, polygons=()), bounds_xy), dtype=bool)
+    polygons = [w.polygon_m for w in world.walls] + list(others.polygons)
+    blocked |= _inside_polygons(points, polygons).any(axis=1)
+    for (where, xy), is_blocked in zip(places, blocked, strict=True):
         prefix = f"{world.source}: {where}: expected a point"
         if not b.contains(xy):
             raise HybridNavError(f"{prefix} inside bounds_m, got {show(xy)}")
-        if inside_solid(xy, geometry, np.array([b.x_min_m, b.y_min_m, b.x_max_m, b.y_max_m]))[0]:
+        if is_blocked:
             raise HybridNavError(
                 f"{prefix} in free space, got {show(xy)} inside {_solid_at(world, xy)}"
             )
@@ -237,7 +415,7 @@ def world_from_dict(data: Mapping[str, Any], source: str = "<memory>") -> World:
     version = top.integer("schema_version", expected=str(SCHEMA_VERSION))
     if version != SCHEMA_VERSION:
         raise HybridNavError(
-            f"{source}: schema_version {version} is not supported "
+            f"{source}: schema_version {show(version)} is not supported "
             f"(this hybridnav reads {SCHEMA_VERSION})"
         )
     top.check_keys(_TOP_KEYS)
@@ -248,10 +426,10 @@ def world_from_dict(data: Mapping[str, Any], source: str = "<memory>") -> World:
     x_max, y_max = r.number("x_max"), r.number("y_max")
     for key, low, high in (("x_max", x_min, x_max), ("y_max", y_min, y_max)):
         if high <= low:
-            raise r.error(f"expected a number > {key[0]}_min ({low!r}), got {high!r}", key)
+            raise r.error(f"expected a number > {key[0]}_min ({show(low)}), got {show(high)}", key)
 
     reflectance = top.number("ir_reflectance", 1.0, unit=True)
-    walls = tuple(_wall(w, reflectance) for w in top.items("walls"))
+    walls = _walls(top.items("walls"), reflectance)
     door_readers = top.items("doorways")
     doorways = [_doorway(d, reflectance) for d in door_readers]
     _check_unique(door_readers, [d.name for d in doorways], {})
@@ -281,7 +459,7 @@ def world_from_dict(data: Mapping[str, Any], source: str = "<memory>") -> World:
         obstacles=tuple(obstacles),
         moving_obstacles=tuple(moving),
         changes=tuple(sorted(changes, key=lambda c: c.t_ms)),
-        checkpoints_m=top.points("checkpoints_m", []),
+        checkpoints_m=_checkpoints(top),
         description=top.string("description", ""),
         source=source,
     )
@@ -293,12 +471,21 @@ def load_world(path: str | Path) -> World:
     """Read and validate a world file.
 
     Raises:
-        HybridNavError: the file is missing, unreadable, not YAML, or not a valid world.
+        HybridNavError: the file is missing, unreadable, larger than :data:`MAX_WORLD_BYTES`,
+            not YAML, or not a valid world.
     """
     path = Path(path)
     source = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        size = path.stat().st_size
+        if size > MAX_WORLD_BYTES:  # refused before a byte of it is read
+            raise _too_big(source, size)
+        with path.open("rb") as file:
+            # at most one byte past the limit: a file growing meanwhile, or a device, stops there
+            raw = file.read(MAX_WORLD_BYTES + 1)
+        if len(raw) > MAX_WORLD_BYTES:
+            raise _too_big(source, None)
+        text = raw.decode("utf-8")
     except FileNotFoundError:
         raise HybridNavError(f"{source}: no such world file") from None
     except (OSError, UnicodeDecodeError) as err:
@@ -307,22 +494,28 @@ def load_world(path: str | Path) -> World:
     return world_from_text(text, source)
 
 
+def _too_big(source: str, size: int | None) -> HybridNavError:
+    what = f"is {size} bytes, over" if size is not None else "is over"
+    return HybridNavError(
+        f"{source}: the world file {what} the limit of {MAX_WORLD_BYTES} bytes "
+        f"({MAX_WORLD_BYTES // 1024} KiB) for a world file (see Limits in docs/worlds.md)"
+    )
+
+
 def world_from_text(text: str, source: str = "<memory>") -> World:
     """Parse and validate a world file's text (e.g. the copy a trajectory file keeps).
 
+    The same limits as a file's apply: at most :data:`MAX_WORLD_BYTES` bytes (as UTF-8) and
+    :data:`MAX_WORLD_VALUES` values with YAML aliases expanded.
+
     Raises:
-        HybridNavError: malformed YAML or not a valid world, naming ``source``.
+        HybridNavError: too large, malformed YAML or not a valid world, naming ``source``.
     """
-    try:
-        data = yaml.load(
-            text, Loader=StrictLoader
-        )  # StrictLoader is a SafeLoader: no arbitrary objects
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else "top level"
-        problem = getattr(err, "problem", None) or str(err)
-        raise HybridNavError(f"{source}: {where}: malformed YAML ({problem})") from None
-    return world_from_dict(data, source)
+    if len(text) > MAX_WORLD_BYTES // 4:  # 4 bytes at most per character: no need to encode
+        size = len(text.encode("utf-8", "surrogatepass"))
+        if size > MAX_WORLD_BYTES:
+            raise _too_big(source, size)
+    return world_from_dict(load_yaml(text, source, MAX_WORLD_VALUES), source)
 
 
 def list_worlds() -> list[Path]:
@@ -351,3 +544,50 @@ def resolve_world(name_or_path: str) -> Path:
     raise HybridNavError(
         f"{name_or_path}: {what}{closest(stem, shipped)}; shipped worlds: {', '.join(shipped)}"
     )
+
+
+def with_start_goal(
+    world: World, start: Pose | None = None, goal_m: FloatArray | None = None
+) -> World:
+    """``world`` with another start pose or goal (``start=``/``goal_m=`` of ``hnav run``/``plan``).
+
+    Checked as a world file's are: inside the bounds and outside every solid at t = 0.
+
+    Raises:
+        HybridNavError: a place outside the bounds or inside a solid, naming the override.
+    """
+    if start is None and goal_m is None:
+        return world
+    moved = replace(
+        world,
+        start=world.start if start is None else start,
+        goal_m=world.goal_m if goal_m is None else np.asarray(goal_m, dtype=np.float64),
+    )
+    try:
+        _check_free(
+            replace(moved, source=f"override of {world.source}", checkpoints_m=np.zeros((0, 2)))
+        )
+    except HybridNavError as err:
+        raise HybridNavError(str(err).replace("start.xy_m:", "start:")) from None
+    return moved
+
+
+def world_text(world: World) -> str:
+    """The YAML of ``world``'s file, with the start and goal it has now (for a trajectory's copy).
+
+    The file's own text, comments and all, unless the start or goal was set from the command
+    line; then those two fields are rewritten, so the copy rebuilds the world the robot was in.
+    """
+    source = Path(world.source)
+    if not source.is_file():
+        return ""
+    text = source.read_text(encoding="utf-8")
+    on_file = world_from_text(text, world.source)
+    same_start = on_file.start == world.start
+    if same_start and np.array_equal(on_file.goal_m, world.goal_m):
+        return text
+    data = dict(load_yaml(text, world.source, MAX_WORLD_VALUES))  # reads 1e-3 as a number
+    heading = {"heading_rad": world.start.heading_rad} if world.start.heading_rad else {}
+    data["start"] = {"xy_m": [world.start.x_m, world.start.y_m], **heading}
+    data["goal_m"] = [float(v) for v in world.goal_m]
+    return yaml.safe_dump(data, sort_keys=False)

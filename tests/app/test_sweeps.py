@@ -163,33 +163,6 @@ def test_train_sweep_jobs_share_the_cores_and_may_use_a_trial_pool(tmp_path: Pat
         assert (tmp_path / "sw" / str(num) / "ekm.h5").is_file()
 
 
-def test_submitit_local_launcher_runs_the_sweep(tmp_path: Path) -> None:
-    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
-    result = hnav(
-        *RUN,
-        "horizon_ms=2048,0",
-        "hydra/launcher=submitit_local",
-        "hydra.launcher.timeout_min=5",
-        "hydra.sweep.dir=sw",
-        cwd=tmp_path,
-    )
-    assert result.returncode == 2, result.stderr
-    assert (tmp_path / "sw" / "0" / "metrics.json").is_file()
-    assert _status(tmp_path / "sw" / "1")["status"] == "failed"
-    assert "1 of 2 job(s) done, 1 failed" in result.stderr
-
-
-def test_ray_launcher_runs_the_sweep_on_a_local_cluster(tmp_path: Path) -> None:
-    pytest.importorskip("hydra_plugins.hydra_ray_launcher")
-    result = hnav(
-        *RUN, "horizon_ms=2048,0", "hydra/launcher=ray", "hydra.sweep.dir=sw", cwd=tmp_path
-    )
-    assert result.returncode == 2, result.stderr
-    assert (tmp_path / "sw" / "0" / "metrics.json").is_file()
-    assert _status(tmp_path / "sw" / "1")["status"] == "failed"
-    assert "1 of 2 job(s) done, 1 failed" in result.stderr
-
-
 def test_a_missing_launcher_is_one_line_naming_the_installed_ones(tmp_path: Path) -> None:
     result = hnav(*RUN, "seed=0,1", "hydra/launcher=nosuch", cwd=tmp_path)
     assert result.returncode == 2

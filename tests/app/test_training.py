@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -254,6 +255,7 @@ def _kill_after(cfg: Any, out: Path, step: int) -> None:
     """What a killed ``train`` leaves: each trial's checkpoint after its test at ``step``."""
     fingerprint = _fingerprint(cfg)
     settings, testbed, protocol = build_ekm_settings(cfg), build_testbed(cfg), build_protocol(cfg)
+    (out / "checkpoints").mkdir(parents=True, exist_ok=True)  # as train makes it
     for r in range(protocol.n_trials):
         partial = run_trial(
             TrialJob(
@@ -298,26 +300,103 @@ def test_resume_from_a_killed_run_gives_the_uninterrupted_maps(
     assert resumed_doc["per_trial"] == whole_doc["per_trial"]
 
 
-def test_resume_in_place_gives_the_uninterrupted_maps(runs, tmp_path: Path) -> None:
+def test_resume_in_place_gives_the_uninterrupted_maps(
+    runs, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     whole = read_model(runs("indirect") / "ekm.h5")
     cfg = _compose("train", tmp_path)
     _kill_after(cfg, tmp_path, 200)
+    capsys.readouterr()
     resumed = _train(tmp_path, f"resume={tmp_path}")
+    # it continued from the checkpoints in place: only the test at step 400 ran again
+    printed = capsys.readouterr().out
+    for r in (0, 1):
+        assert f"trial {r}: step     400/400" in printed
+        assert f"trial {r}: step     200/400" not in printed
     _assert_same_maps(resumed, whole)
+    assert resumed.curve is not None
+    assert whole.curve is not None
+    for name in ("steps", "mean_positioning_error_m", "reach_probability"):
+        np.testing.assert_array_equal(getattr(resumed.curve, name), getattr(whole.curve, name))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ekm.h5", "metrics.json"]
 
 
-def test_resume_in_place_after_a_kill_mid_checkpoint_write(tmp_path: Path) -> None:
-    _kill_after(_compose("train", tmp_path), tmp_path, 200)
-    (tmp_path / "checkpoints" / ".trial_0.h5.x1y2z3.tmp").write_bytes(b"partial")
+class _Killed(BaseException):
+    """A kill in the middle of a write (a BaseException: no ``except Exception`` stops it)."""
+
+
+def test_resume_in_place_after_a_kill_mid_checkpoint_write(
+    runs, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import h5py
+
+    whole = read_model(runs("indirect") / "ekm.h5")
+    cfg = _compose("train", tmp_path)
+    _kill_after(cfg, tmp_path, 200)
+    checkpoints = tmp_path / "checkpoints"
+    at_200 = {p.name: p.read_bytes() for p in checkpoints.iterdir()}
+    assert sorted(at_200) == ["trial_0.h5", "trial_1.h5"]
+
+    # trial 0 trains on to its test at step 400 and is killed while writing that checkpoint,
+    # half its datasets written; whatever the file being written held on disk then stays, as
+    # a SIGKILL (which runs no cleanup) leaves it
+    setitem = h5py.Group.__setitem__
+    left: dict[str, bytes] = {}
+
+    def kill_halfway(group: Any, name: str, value: Any) -> None:
+        if name == "kernel_state" and Path(group.file.filename).parent == checkpoints:
+            group.file.flush()
+            left[group.file.filename] = Path(group.file.filename).read_bytes()
+            raise _Killed
+        setitem(group, name, value)
+
+    monkeypatch.setattr(h5py.Group, "__setitem__", kill_halfway)
+    job = TrialJob(
+        testbed=build_testbed(cfg),
+        settings=build_ekm_settings(cfg),
+        protocol=build_protocol(cfg),
+        seed=int(cfg.seed),
+        trial=0,
+        checkpoint=str(checkpoints / "trial_0.h5"),
+        fingerprint=_fingerprint(cfg),
+        resume=True,
+    )
+    with pytest.raises(_Killed):
+        run_trial(job)
+    monkeypatch.undo()
+    assert len(left) == 1
+    for name, partial in left.items():
+        Path(name).write_bytes(partial)
+    # the interrupted write left no partial file under a final name: each trial_<r>.h5 is
+    # still its complete step-200 checkpoint, what was being written only under another name
+    after_kill = {p.name: p.read_bytes() for p in checkpoints.iterdir()}
+    changed = sorted(n for n, data in at_200.items() if after_kill.get(n) != data)
+    assert changed == [], f"the interrupted write left a partial {changed} under its final name"
+    (stray,) = set(after_kill) - set(at_200)
+    assert not re.fullmatch(r"trial_\d+\.h5", stray), stray
+
+    capsys.readouterr()
     resumed = _train(tmp_path, f"resume={tmp_path}")
-    assert len(resumed.models) == 2
+    # both trials resumed from their step-200 checkpoints, not from the half-written file
+    # and not from scratch: only the test at step 400 ran again ...
+    printed = capsys.readouterr().out
+    for r in (0, 1):
+        assert f"trial {r}: step     400/400" in printed
+        assert f"trial {r}: step     200/400" not in printed
+    # ... and the maps and curves are the uninterrupted run's, bit for bit
+    _assert_same_maps(resumed, whole)
+    assert resumed.curve is not None
+    assert whole.curve is not None
+    for name in ("steps", "mean_positioning_error_m", "reach_probability"):
+        np.testing.assert_array_equal(getattr(resumed.curve, name), getattr(whole.curve, name))
+    # the half-written file went with the checkpoints
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ekm.h5", "metrics.json"]
 
 
 def test_resume_from_another_configuration_is_refused(tmp_path: Path) -> None:
     killed = tmp_path / "killed"
     _kill_after(_compose("train", killed, "seed=4"), killed, 0)
-    with pytest.raises(HybridNavError, match="fingerprint"):
+    with pytest.raises(HybridNavError, match=r"another configuration or seed; .* seed \(4 there"):
         _train(tmp_path / "resumed", f"resume={killed}")
 
 

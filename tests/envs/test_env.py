@@ -56,10 +56,24 @@ def test_check_env_passes_on_the_kinematic_backend() -> None:
 
 
 @pytest.mark.bullet
-def test_check_env_passes_on_the_pybullet_backend() -> None:
-    pytest.importorskip("pybullet")
-    env = gym.make(THREE_ROOMS, sim="pybullet_fast")
-    assert type(env.unwrapped.sim).__name__ == "BulletBackend"  # type: ignore[attr-defined]
+@pytest.mark.parametrize("preset", ["pybullet", "pybullet_fast"])
+def test_check_env_passes_on_the_pybullet_backend(
+    preset: str, compose_cfg: Callable[..., Any]
+) -> None:
+    pybullet = pytest.importorskip("pybullet")
+    # both conf/sim presets, each checked to be the one running: the physics engine's own
+    # step and solver, and the friction model, are the preset's (they differ between the two)
+    preset_cfg = compose_cfg("run", f"sim={preset}").sim
+    env = gym.make(THREE_ROOMS, sim=preset)
+    sim = env.unwrapped.sim  # type: ignore[attr-defined]
+    assert type(sim).__name__ == "BulletBackend"
+    env.reset(seed=0)
+    physics = pybullet.getPhysicsEngineParameters(physicsClientId=sim.client)
+    assert (physics["fixedTimeStep"], physics["numSolverIterations"], sim.cone_friction) == (
+        preset_cfg.substep_ms / 1000,
+        preset_cfg.solver_iterations,
+        preset_cfg.cone_friction,
+    )
     check_env(env.unwrapped)
     env.close()
     env.close()
@@ -259,14 +273,37 @@ def test_pressing_against_a_wall_costs_the_contact_penalty() -> None:
     assert rewards[-1] == pytest.approx(-0.5, abs=0.01)  # stopped at the wall behind
 
 
-def test_actions_outside_the_box_are_clipped_to_c_star() -> None:
-    fast = NavigationEnv(world="open_field", overrides=["robot.noise=false"])
-    fast.reset(seed=0)
-    limit = NavigationEnv(world="open_field", overrides=["robot.noise=false"])
-    limit.reset(seed=0)
-    a = fast.step(np.array([5.0, 5.0], np.float32))
-    b = limit.step(np.array([C_STAR, C_STAR], np.float32))
-    np.testing.assert_array_equal(a[0], b[0])
+def test_actions_outside_the_box_are_clipped_to_c_star(monkeypatch: pytest.MonkeyPatch) -> None:
+    # the backend's motors saturate at c* too, so an unclipped command would move the robot
+    # the same: what is checked is the command the env hands the backend
+    env = NavigationEnv(world="open_field", overrides=["robot.noise=false"])
+    c_star = env.robot.max_wheel_speed_mps
+    handed: list[tuple[float, float]] = []
+    advance = env.sim.advance
+
+    def recording_advance(duration_ms: int, command: Any) -> Any:
+        handed.append((command.left_mps, command.right_mps))
+        return advance(duration_ms, command)
+
+    monkeypatch.setattr(env.sim, "advance", recording_advance)
+    inside, edge = float(np.float32(0.05)), float(np.float32(C_STAR))  # float32 rounds c* in
+    for action, command in [
+        ((5.0, 5.0), (c_star, c_star)),
+        ((-5.0, inside), (-c_star, inside)),
+        ((inside, -1e6), (inside, -c_star)),
+        ((C_STAR, -C_STAR), (edge, -edge)),  # within the box: passed on unchanged
+    ]:
+        env.reset(seed=0)
+        handed.clear()
+        env.step(np.array(action, np.float32))
+        assert handed == [command], action
+    # and from the same state, an out-of-box action steps exactly as its clipped one
+    env.reset(seed=0)
+    out_of_box = env.step(np.array([5.0, -5.0], np.float32))
+    env.reset(seed=0)
+    clipped = env.step(np.array([c_star, -c_star]))  # float64: c* itself
+    np.testing.assert_array_equal(out_of_box[0], clipped[0])
+    np.testing.assert_array_equal(out_of_box[4]["pose"], clipped[4]["pose"])
 
 
 # -- the EKM baseline --------------------------------------------------------------------------
@@ -393,3 +430,51 @@ def _escaped(text: str) -> str:
     import re
 
     return re.escape(text)
+
+
+# -- a doorway that closes on the robot (issue 14) --------------------------------------------
+
+
+def _in_the_lower_doorway(tmp_path: Path) -> Path:
+    """Fig. 9's world with the robot starting in the lower doorway, which closes at 128 ms."""
+    text = (data_dir("worlds") / "three_rooms_changing.yaml").read_text()
+    text = text.replace("name: three_rooms_changing\n", "")
+    text = text.replace("start: {xy_m: [0.12, 0.12], heading_rad: 0.0}",
+                        "start: {xy_m: [1.0, 0.13], heading_rad: 0.0}")  # fmt: skip
+    text = text.replace("t_ms: 8192", "t_ms: 128")
+    lines = [line for line in text.splitlines() if not line.startswith("checkpoints_m:")]
+    path = tmp_path / "in_the_doorway.yaml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.mark.parametrize("sim", ["kinematic", pytest.param("pybullet", marks=pytest.mark.bullet)])
+def test_a_doorway_closing_on_the_robot_waits_until_it_is_clear(tmp_path: Path, sim: str) -> None:
+    """The env takes world changes by the runtime's rule: the closing waits until the robot
+    has driven out of the doorway (before, it closed on the robot, which stayed in it)."""
+    if sim == "pybullet":
+        pytest.importorskip("pybullet")
+    env = NavigationEnv(world=_in_the_lower_doorway(tmp_path), sim=sim, horizon_ms=20_480)
+    try:
+        env.reset(seed=0)
+        xs, infos = [], []
+        for _ in range(24):  # 3 s east at 0.1 m/s
+            _, _, terminated, truncated, info = env.step(np.array([0.1, 0.1], dtype=np.float32))
+            xs.append(info["pose"][0])
+            infos.append(info)
+            assert not terminated
+            assert not truncated
+        assert xs[-1] > 1.2  # free to drive on, through the doorway
+        assert infos[-1]["contacts"] == 0  # the doorway never closed on it
+        (change,) = infos[-1]["world_changes"]
+        assert (change["t_ms"], change["action"], change["target"]) == (128, "close", "lower")
+        assert change["applied_t_ms"] > 128
+        assert change["applied_t_ms"] % 128 == 0
+        assert change["delay_ms"] == change["applied_t_ms"] - 128
+        assert not env.sim.world.doorway("lower").is_open  # type: ignore[attr-defined]
+        east_face_x, r = 1.005, 0.025
+        closed = [x for x, i in zip(xs, infos, strict=True) if i["t_ms"] >= change["applied_t_ms"]]
+        assert min(closed) >= east_face_x + r + 0.005  # clear by runtime.change_clearance_m
+        assert infos[-1]["replans"] == 1  # the planner heard of it when it closed
+    finally:
+        env.close()

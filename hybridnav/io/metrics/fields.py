@@ -126,9 +126,12 @@ class Document:
         """The document as JSON data, in its documented key order."""
         raise NotImplementedError
 
-    def write(self, path: str | Path) -> Path:
-        """Write the document atomically."""
-        return atomic_write_text(path, dumps(self.to_dict()))
+    def write(self, path: str | Path, *, parents: bool = True) -> Path:
+        """Write the document atomically (a failure is a :class:`~hybridnav.errors.WriteError`).
+
+        ``parents``: make missing parent folders; with False, a missing folder is an error.
+        """
+        return atomic_write_text(path, dumps(self.to_dict()), parents=parents)
 
     @classmethod
     def open_fields(cls, path: str | Path) -> Fields:

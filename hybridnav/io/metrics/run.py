@@ -7,6 +7,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, ClassVar
 
+from hybridnav.errors import HybridNavError
 from hybridnav.io.metrics.fields import (
     Document,
     Fields,
@@ -14,24 +15,38 @@ from hybridnav.io.metrics.fields import (
     provenance_of,
 )
 from hybridnav.runtime.metrics import RunMetrics
+from hybridnav.runtime.rules import AppliedChange
 
 
 @dataclass(frozen=True, slots=True)
 class RunDocument(Document):
-    """``metrics.json`` of ``hnav run``: the run's figures (:class:`RunMetrics`) and provenance."""
+    """``metrics.json`` of ``hnav run``: the run's figures (:class:`RunMetrics`) and provenance.
+
+    Version 2 measures ``shortest_path_m`` (and so ``path_ratio``) in the world at the start,
+    adds ``shortest_path_final_m`` and lists the applied ``world_changes``; a version 1
+    document (its shortest path measured after every change) reads with neither, and is
+    written back as it was.
+    """
 
     SCHEMA: ClassVar[str] = "hybridnav.run_metrics"
-    VERSION: ClassVar[int] = 1
+    VERSION: ClassVar[int] = 2
 
     metrics: RunMetrics
     provenance: Provenance
 
     def to_dict(self) -> dict[str, Any]:
         """The document: the metrics at the top level, then the provenance."""
+        metrics = self.metrics.as_dict()
+        if self.metrics.shortest_path_final_m is None:  # read from a version 1 document
+            del metrics["shortest_path_final_m"]
+            return {"schema": self.SCHEMA, "schema_version": 1, **metrics,
+                    "provenance": self.provenance}  # fmt: skip
         return {
             "schema": self.SCHEMA,
             "schema_version": self.VERSION,
-            **self.metrics.as_dict(),
+            **metrics,
+            "world_changes": [c.as_dict() for c in self.metrics.changes],
+            "contact_surfaces": list(self.metrics.contact_surfaces),
             "provenance": self.provenance,
         }
 
@@ -50,21 +65,60 @@ _RUN_INTEGERS = (
     "checkpoints_reached",
     "checkpoints_planned",
 )
-_RUN_OPTIONAL = ("time_to_goal_s", "shortest_path_m", "path_ratio")
+_RUN_OPTIONAL = ("time_to_goal_s", "shortest_path_m", "path_ratio", "shortest_path_final_m")
+_V2 = ("shortest_path_final_m", "changes", "contact_surfaces")
+"""The fields version 2 added (``changes`` is the document's ``world_changes``)."""
+
+
+def _changes_of(f: Fields) -> tuple[AppliedChange, ...]:
+    changes = []
+    for i, row in enumerate(f.rows("world_changes")):
+        if not isinstance(row, dict):
+            raise HybridNavError(f"{f.path}: {f.prefix}world_changes[{i}]: must be an object")
+        c = Fields(row, f.path, f"{f.prefix}world_changes[{i}].")
+        change = AppliedChange(c.integer("t_ms"), c.text("action"), c.text("target"),
+                               c.integer("applied_t_ms"))  # fmt: skip
+        if c.integer("delay_ms") != change.delay_ms:
+            raise HybridNavError(
+                f"{f.path}: {c.prefix}delay_ms: must be applied_t_ms - t_ms = {change.delay_ms}"
+            )
+        changes.append(change)
+    return tuple(changes)
+
+
+def _surfaces_of(f: Fields) -> tuple[str, ...]:
+    surfaces = f.rows("contact_surfaces")
+    for i, name in enumerate(surfaces):
+        if not isinstance(name, str):
+            raise HybridNavError(f"{f.path}: {f.prefix}contact_surfaces[{i}]: must be text")
+    if len(surfaces) != f.integer("contacts"):
+        raise HybridNavError(
+            f"{f.path}: {f.prefix}contact_surfaces: must name each of the contacts"
+        )
+    return tuple(surfaces)
 
 
 def run_metrics_of(f: Fields) -> RunMetrics:
     """A :class:`RunMetrics` from a document's fields (checked); None stays None, but a
-    missing shortest path (no way to the goal) is infinite."""
+    missing shortest path (no way to the goal) is infinite.  A version 1 document has no
+    ``shortest_path_final_m`` (None: not measured) and no ``world_changes``."""
     values: dict[str, Any] = {}
+    v1 = f.doc.get("schema_version", RunDocument.VERSION) == 1
     for spec in fields(RunMetrics):
         key = spec.name
-        if key in _RUN_TEXT:
+        if v1 and key in _V2:
+            continue
+        if key == "changes":
+            values[key] = _changes_of(f)
+        elif key == "contact_surfaces":
+            values[key] = _surfaces_of(f)
+        elif key in _RUN_TEXT:
             values[key] = f.text(key)
         elif key in _RUN_INTEGERS:
             values[key] = f.integer(key)
         else:
             values[key] = f.number(key, optional=key in _RUN_OPTIONAL)
-    if values["shortest_path_m"] is None:
-        values["shortest_path_m"] = math.inf
+    for key in ("shortest_path_m", "shortest_path_final_m"):
+        if key in values and values[key] is None:
+            values[key] = math.inf
     return RunMetrics(**values)
