@@ -38,11 +38,11 @@ format:  ## apply ruff's fixes and formatting
 	$(BIN)/ruff check --fix . && $(BIN)/ruff format .
 
 bench:  ## the quick benchmarks, into results/benchmarks/ (then: python docs/blocks.py)
-	for b in bench_kinematic bench_planner bench_cli; do \
+	for b in bench_kinematic bench_planner bench_cli bench_world_load; do \
 	  $(BIN)/python benchmarks/$$b.py --out results/benchmarks/$$b.jsonl || exit 1; done
 
 bench-all: bench  ## every benchmark (about 20 minutes), into results/benchmarks/
-	for b in bench_ekm bench_navigation bench_sweep ekm_departures; do \
+	for b in bench_ekm bench_navigation bench_sweep ekm_departures bench_reproduce; do \
 	  $(BIN)/python benchmarks/$$b.py --out results/benchmarks/$$b.jsonl || exit 1; done
 	$(BIN)/python benchmarks/bench_bullet.py --parity --out results/benchmarks/bench_bullet.jsonl
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 TINY_TRAINING = (
     "protocol=smoke",
@@ -16,12 +17,14 @@ TINY_TRAINING = (
 """An ``hnav train`` of one 300-step trial (about a second)."""
 
 
-def hnav(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    """``python -m hybridnav ARGS`` in ``cwd``, output captured as text."""
+def hnav(*args: str, cwd: Path, **run: Any) -> subprocess.CompletedProcess[str]:
+    """``python -m hybridnav ARGS`` in ``cwd``, output captured as text (``run``: more
+    arguments of ``subprocess.run``, e.g. ``env``)."""
     return subprocess.run(
         [sys.executable, "-m", "hybridnav", *args],
         cwd=cwd,
         capture_output=True,
         text=True,
         timeout=300,
+        **run,
     )

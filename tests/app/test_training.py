@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import math
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -251,12 +251,26 @@ def test_init_model_trial_picks_the_trial(runs, tmp_path: Path) -> None:
         _train(tmp_path / "bad", f"init_model={run / 'ekm.h5'}", "model_trial=7")
 
 
-def _kill_after(cfg: Any, out: Path, step: int) -> None:
-    """What a killed ``train`` leaves: each trial's checkpoint after its test at ``step``."""
+def _assert_resumed(printed: str, resumed: ModelFile, whole: ModelFile) -> None:
+    """Both trials resumed from their step-200 checkpoints, not from scratch (only the test at
+    step 400 ran again), and the maps and curves are the uninterrupted run's, bit for bit."""
+    for r in (0, 1):
+        assert f"trial {r}: step     400/400" in printed
+        assert f"trial {r}: step     200/400" not in printed
+    _assert_same_maps(resumed, whole)
+    assert resumed.curve is not None
+    assert whole.curve is not None
+    for name in ("steps", "mean_positioning_error_m", "reach_probability"):
+        np.testing.assert_array_equal(getattr(resumed.curve, name), getattr(whole.curve, name))
+
+
+def _kill_after(cfg: Any, out: Path, step: int, trials: Sequence[int] | None = None) -> None:
+    """What a killed ``train`` leaves: each trial's (or ``trials``') checkpoint after its test
+    at ``step``."""
     fingerprint = _fingerprint(cfg)
     settings, testbed, protocol = build_ekm_settings(cfg), build_testbed(cfg), build_protocol(cfg)
     (out / "checkpoints").mkdir(parents=True, exist_ok=True)  # as train makes it
-    for r in range(protocol.n_trials):
+    for r in range(protocol.n_trials) if trials is None else trials:
         partial = run_trial(
             TrialJob(
                 testbed=testbed,
@@ -285,15 +299,7 @@ def test_resume_from_a_killed_run_gives_the_uninterrupted_maps(
     ]
     resumed = _train(tmp_path / "resumed", f"resume={killed}")
     # it continued from the checkpoints: only the test at step 400 ran again
-    printed = capsys.readouterr().out
-    for r in (0, 1):
-        assert f"trial {r}: step     400/400" in printed
-        assert f"trial {r}: step     200/400" not in printed
-    _assert_same_maps(resumed, whole)
-    assert resumed.curve is not None
-    assert whole.curve is not None
-    for name in ("steps", "mean_positioning_error_m", "reach_probability"):
-        np.testing.assert_array_equal(getattr(resumed.curve, name), getattr(whole.curve, name))
+    _assert_resumed(capsys.readouterr().out, resumed, whole)
     assert not (tmp_path / "resumed" / "checkpoints").exists()
     resumed_doc = _strict_json(tmp_path / "resumed" / "metrics.json")
     whole_doc = _strict_json(runs("indirect") / "metrics.json")
@@ -309,15 +315,7 @@ def test_resume_in_place_gives_the_uninterrupted_maps(
     capsys.readouterr()
     resumed = _train(tmp_path, f"resume={tmp_path}")
     # it continued from the checkpoints in place: only the test at step 400 ran again
-    printed = capsys.readouterr().out
-    for r in (0, 1):
-        assert f"trial {r}: step     400/400" in printed
-        assert f"trial {r}: step     200/400" not in printed
-    _assert_same_maps(resumed, whole)
-    assert resumed.curve is not None
-    assert whole.curve is not None
-    for name in ("steps", "mean_positioning_error_m", "reach_probability"):
-        np.testing.assert_array_equal(getattr(resumed.curve, name), getattr(whole.curve, name))
+    _assert_resumed(capsys.readouterr().out, resumed, whole)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ekm.h5", "metrics.json"]
 
 
@@ -378,17 +376,7 @@ def test_resume_in_place_after_a_kill_mid_checkpoint_write(
     capsys.readouterr()
     resumed = _train(tmp_path, f"resume={tmp_path}")
     # both trials resumed from their step-200 checkpoints, not from the half-written file
-    # and not from scratch: only the test at step 400 ran again ...
-    printed = capsys.readouterr().out
-    for r in (0, 1):
-        assert f"trial {r}: step     400/400" in printed
-        assert f"trial {r}: step     200/400" not in printed
-    # ... and the maps and curves are the uninterrupted run's, bit for bit
-    _assert_same_maps(resumed, whole)
-    assert resumed.curve is not None
-    assert whole.curve is not None
-    for name in ("steps", "mean_positioning_error_m", "reach_probability"):
-        np.testing.assert_array_equal(getattr(resumed.curve, name), getattr(whole.curve, name))
+    _assert_resumed(capsys.readouterr().out, resumed, whole)
     # the half-written file went with the checkpoints
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ekm.h5", "metrics.json"]
 
@@ -454,3 +442,52 @@ def test_draw_figures_without_models_is_a_user_error(tmp_path: Path) -> None:
     with pytest.raises(HybridNavError, match="no such folder"):
         draw_figures([tmp_path / "missing"], tmp_path / "figures")
     assert not (tmp_path / "figures").exists()
+
+
+def _snapshot(folder: Path) -> dict[str, tuple[bytes, int]]:
+    return {
+        str(p.relative_to(folder)): (p.read_bytes(), p.stat().st_mtime_ns)
+        for p in sorted(folder.rglob("*"))
+        if p.is_file()
+    }
+
+
+@pytest.mark.parametrize(
+    ("override", "named"),
+    [
+        ("seed=1", "seed (0 there, 1 now)"),
+        ("reacher.eta_initial=0.4", "reacher.eta_initial (0.5 there, 0.4 now)"),
+    ],
+)
+def test_a_resume_from_another_config_is_refused_before_any_work(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, override: str, named: str
+) -> None:
+    from hybridnav.app import training
+
+    killed = tmp_path / "killed"
+    three = "protocol.n_trials=3"  # trials 1 and 2 have no checkpoint: they would start at once
+    _kill_after(_compose("train", killed, three), killed, 200, trials=(0,))
+    before = _snapshot(killed)
+    trained: list[int] = []
+    monkeypatch.setattr(training, "run_trials", lambda jobs, n: trained.append(len(jobs)))
+    with pytest.raises(HybridNavError, match="another configuration or seed") as err:
+        train(_compose("train", tmp_path / "new", three, f"resume={killed}", override))
+    assert named in str(err.value)
+    assert "trial_0.h5" in str(err.value)
+    assert trained == []  # refused before any trial ran
+    assert _snapshot(killed) == before
+    assert not (tmp_path / "new" / "checkpoints").exists()
+
+
+def test_a_resume_says_which_trials_continue_from_which_step(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    killed = tmp_path / "killed"
+    three = "protocol.n_trials=3"
+    _kill_after(_compose("train", killed, three), killed, 200, trials=(0, 2))
+    capsys.readouterr()
+    _train(tmp_path / "resumed", three, f"resume={killed}")
+    printed = capsys.readouterr().out
+    assert f"resuming {killed}: trial 0 at step 200, trial 2 at step 200; 1 trial(s) start" in (
+        printed
+    )

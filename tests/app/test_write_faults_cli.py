@@ -14,7 +14,6 @@ import json
 import os
 import pickle
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -43,14 +42,7 @@ def _hnav_with_file_limit(*args: str, cwd: Path, limit: int) -> subprocess.Compl
     def limit_files() -> None:  # Python ignores SIGXFSZ: a write past the limit fails (EFBIG)
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, hard))
 
-    return subprocess.run(
-        [sys.executable, "-m", "hybridnav", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        preexec_fn=limit_files,
-    )
+    return hnav(*args, cwd=cwd, preexec_fn=limit_files)
 
 
 def _status(folder: Path) -> dict:

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
+from world_helpers import error_of
 
 from hybridnav.errors import HybridNavError
 from hybridnav.resources import data_dir
@@ -86,15 +87,6 @@ def write(tmp_path: Path, data: Any, name: str = "bad.yaml") -> Path:
     path = tmp_path / name
     path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return path
-
-
-def error_of(path: Path) -> str:
-    with pytest.raises(HybridNavError) as info:
-        load_world(path)
-    message = str(info.value)
-    assert "\n" not in message
-    assert message.startswith(f"{path}: ")
-    return message
 
 
 # ---------------------------------------------------------------- the shipped worlds

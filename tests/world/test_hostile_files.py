@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
+from world_helpers import error_of
 
 from hybridnav.errors import HybridNavError
 from hybridnav.world import files, reader
@@ -50,15 +51,6 @@ def write(tmp_path: Path, text: str, name: str = "bad.yaml") -> Path:
     path = tmp_path / name
     path.write_text(text, encoding="utf-8")
     return path
-
-
-def error_of(path: Path) -> str:
-    with pytest.raises(HybridNavError) as info:
-        load_world(path)
-    message = str(info.value)
-    assert "\n" not in message
-    assert message.startswith(f"{path}: ")
-    return message
 
 
 def billion_laughs() -> str:
