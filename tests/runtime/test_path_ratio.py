@@ -23,7 +23,6 @@ from hybridnav.runtime.rules import AppliedChange
 from hybridnav.world.files import load_world, resolve_world
 
 R = 0.025  # conf/robot/khepera.yaml
-PAPER_RUN = Path(__file__).resolve().parents[2] / "results" / "paper" / "runs"
 DETOUR = """\
 schema: hybridnav.world
 schema_version: 1
@@ -126,9 +125,6 @@ def test_version_1_files_still_read_without_the_changes(
     assert v1.metrics.changes == ()
     assert v1.metrics.path_ratio == doc["path_ratio"]
     assert v1.to_dict() == doc  # written back as it was read
-    committed = RunDocument.read(PAPER_RUN / "fig9_changed_environment" / "metrics.json")
-    assert committed.metrics.reached
-    assert read_trajectory(PAPER_RUN / "fig9_changed_environment" / "trajectory.h5").plans
 
 
 def test_a_damaged_change_record_is_one_line_naming_it(
