@@ -256,16 +256,19 @@ def test_a_reader_that_goes_away_ends_hnav_quietly(tmp_path: Path) -> None:
 # -- 6. Ctrl-C -----------------------------------------------------------------------------------
 
 
-def _interrupt_when(proc: subprocess.Popen[str], ready: Path, timeout_s: float = 240) -> None:
+def _interrupt_when(proc: subprocess.Popen[str], *ready: Path, settle_s: float = 0.0) -> None:
+    """Ctrl-C ``settle_s`` after every ``ready`` path exists."""
+    timeout_s = 240.0
     deadline = time.monotonic() + timeout_s
     try:
-        while not ready.exists():
+        while not all(path.exists() for path in ready):
             assert proc.poll() is None, proc.communicate()
             assert time.monotonic() < deadline, f"{ready} did not appear"
             time.sleep(0.2)
     except BaseException:
         os.killpg(proc.pid, signal.SIGKILL)
         raise
+    time.sleep(settle_s)
     os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C does: the whole group
 
 
@@ -283,7 +286,7 @@ def test_ctrl_c_in_train_keeps_the_checkpoints_and_says_how_to_resume(tmp_path: 
         f"hydra.run.dir={out}",
         cwd=tmp_path,
     )
-    _interrupt_when(proc, out / "checkpoints" / "trial_1.h5")
+    _interrupt_when(proc, out / "checkpoints" / "trial_0.h5", out / "checkpoints" / "trial_1.h5")
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == EXIT_INTERRUPTED
     assert "Traceback" not in err
@@ -301,8 +304,8 @@ def test_ctrl_c_in_run_writes_nothing_final(tmp_path: Path) -> None:
     proc = _start(
         "run", "fusion.beta=0", "horizon_ms=36000000", f"hydra.run.dir={out}", cwd=tmp_path
     )
-    _interrupt_when(proc, out / "run.log")
-    time.sleep(2.0)  # into the run itself (or, on a loaded machine, just before it)
+    # into the run itself (or, on a loaded machine, just before it)
+    _interrupt_when(proc, out / "run.log", settle_s=2.0)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == EXIT_INTERRUPTED
     (line,) = _lines(err)
@@ -323,7 +326,8 @@ def test_ctrl_c_in_a_sweep_says_which_jobs_completed(tmp_path: Path) -> None:
         f"hydra.sweep.dir={out}",
         cwd=tmp_path,
     )
-    _interrupt_when(proc, out / "1" / "run.log")  # both jobs have started
+    # both jobs have begun (a second more: Hydra's own set-up in each is done)
+    _interrupt_when(proc, out / "0" / "run.log", out / "1" / "run.log", settle_s=1.0)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == EXIT_INTERRUPTED
     assert "Traceback" not in err
