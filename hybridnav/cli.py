@@ -288,8 +288,8 @@ def _forward(verb: str, ctx: typer.Context) -> None:
 
     use_plugin_confs()  # the hybridnav.conf entry points' conf/ folders join the search path
     with user_errors():
-        check_overrides(verb, args)
-        args = claim_output_folder(verb, args)  # two runs in one second: a folder each
+        composed = check_overrides(verb, args)
+        args = claim_output_folder(verb, args, composed)  # two runs in one second: a folder each
 
     from hybridnav.app.sweeps import supervise
 

@@ -96,15 +96,18 @@ def test_two_runs_started_at_once_keep_both_and_touch_no_earlier_folder(tmp_path
 def test_a_sweep_claims_its_folder_too(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from hybridnav.app.config import claim_output_folder
 
+    def claim(verb: str, args: list[str]) -> list[str]:
+        return claim_output_folder(verb, args, check_overrides(verb, args))
+
     monkeypatch.chdir(tmp_path)
-    claimed = [claim_output_folder("train", ["-m", "seed=0,1"]) for _ in range(2)]
+    claimed = [claim("train", ["-m", "seed=0,1"]) for _ in range(2)]
     folders = [a[-1].split("=", 1)[1] for a in claimed]
     assert all(a[-1].startswith("hydra.sweep.dir=") for a in claimed)
     assert folders[0] != folders[1]
     assert all(Path(f).is_dir() and "/multirun/" in f for f in folders)
-    assert claim_output_folder("run", ["hydra.run.dir=x"]) == ["hydra.run.dir=x"]
-    assert claim_output_folder("run", ["--cfg", "job"]) == ["--cfg", "job"]
-    assert claim_output_folder("plan", []) == []
+    assert claim("run", ["hydra.run.dir=x"]) == ["hydra.run.dir=x"]
+    assert claim("run", ["--cfg", "job"]) == ["--cfg", "job"]
+    assert claim("plan", []) == []
 
 
 # -- 3. keys nothing reads; start and goal --------------------------------------------------------

@@ -44,29 +44,24 @@ CLAIMING_VERBS = ("run", "train", "eval")
 """The verbs whose run (or sweep) folder is claimed before Hydra starts (``plan`` writes none)."""
 
 
-def claim_output_folder(verb: str, args: Sequence[str]) -> list[str]:
+def claim_output_folder(verb: str, args: Sequence[str], composed: Any) -> list[str]:
     """``args`` with ``hydra.run.dir=`` (``hydra.sweep.dir=`` with ``-m``) set to a folder
-    this invocation has just made, from conf/base.yaml's pattern.
+    this invocation has just made, from the pattern in ``composed`` (the config
+    :func:`~hybridnav.app.overrides.check_overrides` composed, Hydra's node included).
 
     Hydra would make the pattern's folder itself, and two runs started in the same second
     would share it; made here by :func:`fresh_folder`, the second gets ``...-2``.  A folder
-    given on the command line, and ``--cfg``/``--help``-style flags, are left to Hydra.
+    given on the command line, and ``--cfg``/``--help``-style flags (nothing composed), are
+    left to Hydra.
     """
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
     from hydra.core.utils import setup_globals
-
-    from hybridnav.app.overrides import first_of_sweeps, own_hydra
 
     args = list(args)
     key = "hydra.sweep.dir" if "-m" in args or "--multirun" in args else "hydra.run.dir"
-    first = first_of_sweeps(args)  # None: --cfg, --help...; the folder is the same for all
-    if verb not in CLAIMING_VERBS or first is None or any(a.startswith(f"{key}=") for a in args):
+    if verb not in CLAIMING_VERBS or composed is None or any(a.startswith(f"{key}=") for a in args):
         return args
     setup_globals()  # Hydra's ${now:...}
-    with own_hydra(), initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
-        cfg = hydra_compose(verb, overrides=first, return_hydra_config=True)
-        pattern = OmegaConf.select(cfg, key, throw_on_resolution_failure=True)
+    pattern = OmegaConf.select(composed, key, throw_on_resolution_failure=True)
     return [*args, f"{key}={fresh_folder(str(pattern))}"]
 
 

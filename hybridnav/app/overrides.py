@@ -217,20 +217,24 @@ def refuse_unused(verb: str, args: Sequence[str]) -> None:
             raise HybridNavError(f"override {key}: not used with {model_key}=: {_WITH_MODEL}")
 
 
-def check_overrides(verb: str, args: list[str]) -> None:
-    """Compose ``verb``'s config with ``args``; raise HybridNavError on the first bad one."""
+def check_overrides(verb: str, args: list[str]) -> Any:
+    """Compose ``verb``'s config with ``args``; raise HybridNavError on the first bad one.
+
+    Returns the config composed (each sweep at its first value, Hydra's own node included),
+    or None when only Hydra can tell (``--cfg``, ``--help``...).
+    """
     from hydra import compose, initialize_config_dir
     from hydra.errors import ConfigCompositionException, HydraException, MissingConfigException
 
     use_plugin_confs()
     probe = first_of_sweeps(args)
     if probe is None:
-        return
+        return None
     _warn_shadowed(probe)
     refuse_unused(verb, probe)
     with initialize_config_dir(config_dir=str(data_dir("conf")), version_base="1.3"):
         try:
-            compose(verb, overrides=probe)
+            return compose(verb, overrides=probe, return_hydra_config=True)
         except MissingConfigException as err:
             group = next((o for o in probe if o.split("=")[0].lstrip("+~") in str(err)), "")
             options = ", ".join(err.options or [])
@@ -243,7 +247,7 @@ def check_overrides(verb: str, args: list[str]) -> None:
             parts = message.split("'")
             if message.startswith("Could not override") and len(parts) >= 3:
                 bad = parts[1]
-                known = _keys(compose(verb, overrides=[]))
+                known = _keys(_compose_plain(verb))
                 group = bad.split(".")[0]
                 hint = (
                     f"; a parameter of the {group} plugin that its conf file leaves out goes in "
