@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
@@ -26,10 +27,13 @@ def parallel_map(
 
     An exception in a worker is raised here, as it was raised there (a
     :class:`~hybridnav.errors.HybridNavError` keeps its message and class, so it still ends
-    the command as one line); the items not yet started are dropped, and those running are
-    waited for, so no process outlives the call.
+    the command as one line).  Then, and on Ctrl-C, the items not yet started are dropped
+    and the running workers are ended at once (their results are lost anyway: a full disk
+    would fail each in turn, after its whole training), so no process outlives the call.
+    Workers ignore SIGINT: Ctrl-C is this process's to handle, and an idle worker would
+    otherwise print a traceback of its own.
     """
-    from hybridnav.progress import attach_worker, worker_sink
+    from hybridnav.progress import worker_sink
 
     results: list[R] = []
     if workers <= 1 or len(items) <= 1:
@@ -38,20 +42,37 @@ def parallel_map(
             if on_result is not None:
                 on_result(len(results))
         return results
-    with ProcessPoolExecutor(
+    pool = ProcessPoolExecutor(
         min(workers, len(items)),
         mp_context=get_context("spawn"),
-        initializer=attach_worker,
+        initializer=_start_worker,
         initargs=(worker_sink(),),
-    ) as pool:
-        try:
-            for result in pool.map(fn, items):
-                results.append(result)
-                if on_result is not None:
-                    on_result(len(results))
-        except BaseException:
-            # the result is lost anyway: do not start the rest (a full disk would fail each
-            # of them in turn, after its whole training)
-            pool.shutdown(wait=True, cancel_futures=True)
-            raise
+    )
+    try:
+        for result in pool.map(fn, items):
+            results.append(result)
+            if on_result is not None:
+                on_result(len(results))
+    except BaseException:
+        _stop(pool)
+        raise
+    pool.shutdown()
     return results
+
+
+def _start_worker(sink: object) -> None:
+    """Pool initializer: ignore SIGINT, and report to the parent's display."""
+    from hybridnav.progress import attach_worker
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    attach_worker(sink)
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started and end the workers now (3.14 has ``terminate_workers``)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in procs:
+        process.terminate()
+    for process in procs:
+        process.join(timeout=5)
