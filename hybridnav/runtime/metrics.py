@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
@@ -20,8 +19,10 @@ from hybridnav.runtime.scheduler import RunResult
 from hybridnav.signals import FloatArray
 from hybridnav.world.geometry import (
     clearance,
+    disc_gap_m,
     point_segment_distance,
     polygon_edges,
+    polygon_gap_m,
     solid_geometry,
 )
 from hybridnav.world.model import World, WorldChange
@@ -92,40 +93,33 @@ class RunMetrics:
 _LISTS = ("changes", "contact_surfaces")
 
 
-def _surfaces(world: World, t_ms: int) -> list[tuple[str, Callable[[FloatArray], float]]]:
-    """Every surface of ``world`` at ``t_ms`` by name, with the distance to it from a point."""
-
-    def edges(segments: FloatArray) -> Callable[[FloatArray], float]:
-        return lambda xy: float(point_segment_distance(xy, segments).min())
-
-    def disc(centre: FloatArray, radius_m: float) -> Callable[[FloatArray], float]:
-        return lambda xy: float(np.hypot(*(xy[0] - centre)) - radius_m)
-
+def _nearest_surface(world: World, t_ms: int, xy_m: FloatArray) -> str:
+    """The name of the surface of ``world`` at ``t_ms`` nearest the point ``xy_m``."""
     at = world.at(t_ms)
-    doors = list(at.doorways)
-    named: list[tuple[str, Callable[[FloatArray], float]]] = [
-        ("the outer wall", edges(at.bounds.edges()))
-    ]
+    gaps = [("the outer wall", float(point_segment_distance(xy_m, at.bounds.edges()).min()))]
     for i, wall in enumerate(at.walls):
         jambs = [
             d.name
-            for d in doors
+            for d in at.doorways
             if point_segment_distance(wall.polygon_m, polygon_edges(d.polygon_m)).min() < 1e-6
         ]
         jamb = f", a jamb of doorway {jambs[0]!r}" if jambs else ""
-        named.append((f"walls[{i}]{jamb}", edges(polygon_edges(wall.polygon_m))))
-    for d in doors:
+        gaps.append((f"walls[{i}]{jamb}", polygon_gap_m(xy_m, wall.polygon_m)))
+    for d in at.doorways:
         if not d.is_open:
-            named.append((f"the closed doorway {d.name!r}", edges(polygon_edges(d.polygon_m))))
+            gaps.append((f"the closed doorway {d.name!r}", polygon_gap_m(xy_m, d.polygon_m)))
     for o in at.obstacles:
-        if o.present and o.shape == "circle":
-            named.append((f"the obstacle {o.name!r}", disc(o.center_m, o.radius_m)))
-        elif o.present:
-            named.append((f"the obstacle {o.name!r}", edges(polygon_edges(o.polygon_m))))
-    for m in at.moving_obstacles:
-        centre = np.asarray(m.path.position_m(float(t_ms)), dtype=np.float64)
-        named.append((f"the moving obstacle {m.name!r}", disc(centre, m.radius_m)))
-    return named
+        if o.present:
+            gap = (
+                disc_gap_m(xy_m, o.center_m, o.radius_m)
+                if o.shape == "circle"
+                else polygon_gap_m(xy_m, o.polygon_m)
+            )
+            gaps.append((f"the obstacle {o.name!r}", gap))
+    for mo in at.moving_obstacles:
+        centre = np.asarray(mo.path.position_m(float(t_ms)), dtype=np.float64)
+        gaps.append((f"the moving obstacle {mo.name!r}", disc_gap_m(xy_m, centre, mo.radius_m)))
+    return min(gaps, key=lambda named: named[1])[0]
 
 
 def contact_surfaces(
@@ -136,12 +130,7 @@ def contact_surfaces(
     flags = np.asarray(contact, dtype=bool)
     onsets = np.flatnonzero(flags & ~np.concatenate(([False], flags[:-1])))
     xy_m = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
-    touched = []
-    for k in onsets:
-        named = _surfaces(world, int(t_ms[k]))
-        point = xy_m[k : k + 1]
-        touched.append(min(named, key=lambda item: item[1](point))[0])
-    return tuple(touched)
+    return tuple(_nearest_surface(world, int(t_ms[k]), xy_m[k : k + 1]) for k in onsets)
 
 
 def body_clearance_m(

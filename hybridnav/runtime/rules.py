@@ -23,7 +23,7 @@ from hybridnav.protocols import Planner
 from hybridnav.robot.sensing import sense_checkpoint
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import Checkpoints, FloatArray, Observation, Pose, SensoryInput
-from hybridnav.world.geometry import point_in_polygon, point_segment_distance, polygon_edges
+from hybridnav.world.geometry import disc_gap_m, polygon_gap_m
 from hybridnav.world.model import World, WorldChange
 
 REACHED = "reached"
@@ -242,25 +242,18 @@ def added_solid_near(world: World, change: WorldChange, xy_m: FloatArray, reach_
     Closing an open doorway fills its polygon and adding an absent obstacle puts its disc or
     polygon there; opening, removing, and a change that leaves its target as it is add none.
     """
-    polygon: FloatArray | None = None
     if change.action == "close":
         for door in world.doorways:
             if door.name == change.target and door.is_open:
-                polygon = door.polygon_m
+                return polygon_gap_m(xy_m, door.polygon_m) < reach_m
     elif change.action == "add":
         for obstacle in world.obstacles:
             if obstacle.name != change.target or obstacle.present:
                 continue
             if obstacle.shape == "circle":
-                gap = math.dist(obstacle.center_m, xy_m) - obstacle.radius_m
-                return bool(gap < reach_m)
-            polygon = obstacle.polygon_m
-    if polygon is None:
-        return False
-    point = np.asarray(xy_m, dtype=np.float64).reshape(1, 2)
-    if point_in_polygon(point, polygon)[0]:
-        return True
-    return bool(point_segment_distance(point, polygon_edges(polygon)).min() < reach_m)
+                return disc_gap_m(xy_m, obstacle.center_m, obstacle.radius_m) < reach_m
+            return polygon_gap_m(xy_m, obstacle.polygon_m) < reach_m
+    return False
 
 
 @dataclass(slots=True, eq=False)

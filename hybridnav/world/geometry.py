@@ -113,6 +113,20 @@ def clearance(points_m: FloatArray, geometry: SolidGeometry) -> FloatArray:
     return np.asarray(best, dtype=np.float64)
 
 
+def polygon_gap_m(xy_m: FloatArray, polygon_m: FloatArray) -> float:
+    """Distance from a point to a solid polygon [m]; 0 inside it."""
+    point = np.asarray(xy_m, dtype=np.float64).reshape(1, 2)
+    if point_in_polygon(point, polygon_m)[0]:
+        return 0.0
+    return float(point_segment_distance(point, polygon_edges(polygon_m)).min())
+
+
+def disc_gap_m(xy_m: FloatArray, center_m: FloatArray, radius_m: float) -> float:
+    """Distance from a point to a solid disc [m]; negative inside it."""
+    point = np.asarray(xy_m, dtype=np.float64).reshape(2)
+    return float(np.hypot(*(point - np.asarray(center_m, dtype=np.float64))) - radius_m)
+
+
 def inside_solid(
     points_m: FloatArray, geometry: SolidGeometry, bounds_xy: FloatArray
 ) -> FloatArray:
