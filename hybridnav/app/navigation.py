@@ -50,7 +50,7 @@ def run(cfg: DictConfig) -> RunOutput:
             {
                 "world_name": exp.world.name,
                 "world_source": exp.world.source,
-                "world_yaml": world_text(exp.world),
+                "world_yaml": world_text(exp.world, moved=_moves_start_or_goal(cfg)),
                 "robot_radius_m": exp.robot.radius_m,
             },
         )
@@ -69,6 +69,11 @@ def run(cfg: DictConfig) -> RunOutput:
     metrics_path = RunDocument(metrics, prov).write(out / "metrics.json")
     print(describe(metrics))
     return RunOutput(path, metrics_path, metrics.outcome)
+
+
+def _moves_start_or_goal(cfg: DictConfig) -> bool:
+    """Whether ``start=`` or ``goal_m=`` replaced the world file's (:func:`build_world`)."""
+    return cfg.get("start") is not None or cfg.get("goal_m") is not None
 
 
 def describe(metrics: RunMetrics) -> str:

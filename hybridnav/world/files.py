@@ -572,19 +572,18 @@ def with_start_goal(
     return moved
 
 
-def world_text(world: World) -> str:
+def world_text(world: World, moved: bool) -> str:
     """The YAML of ``world``'s file, with the start and goal it has now (for a trajectory's copy).
 
-    The file's own text, comments and all, unless the start or goal was set from the command
-    line; then those two fields are rewritten, so the copy rebuilds the world the robot was in.
+    The file's own text, comments and all; with ``moved`` (the start or goal was set from the
+    command line, :func:`with_start_goal`) those two fields are rewritten, so the copy
+    rebuilds the world the robot was in.
     """
     source = Path(world.source)
     if not source.is_file():
         return ""
     text = source.read_text(encoding="utf-8")
-    on_file = world_from_text(text, world.source)
-    same_start = on_file.start == world.start
-    if same_start and np.array_equal(on_file.goal_m, world.goal_m):
+    if not moved:
         return text
     data = dict(load_yaml(text, world.source, MAX_WORLD_VALUES))  # reads 1e-3 as a number
     heading = {"heading_rad": world.start.heading_rad} if world.start.heading_rad else {}
