@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from hybridnav.runtime.rules import REACHED, AppliedChange
+from hybridnav.runtime.rules import REACHED, AppliedChange, solids_differ
 from hybridnav.runtime.scheduler import RunResult
 from hybridnav.signals import FloatArray
 from hybridnav.world.geometry import (
@@ -172,14 +172,6 @@ def shortest_reference_m(world: World, radius_m: float, final: bool = False) -> 
     return float(shortest_path_length_m(at, world.start.xy_m, world.goal_m, radius_m))
 
 
-def _changes_solids(world: World) -> bool:
-    """Whether the world's timed changes, all made, alter its static solids."""
-    start, end = world.at(0), world.at(np.iinfo(np.int64).max)
-    doors = [d.is_open for d in start.doorways] != [d.is_open for d in end.doorways]
-    present = [o.present for o in start.obstacles] != [o.present for o in end.obstacles]
-    return doors or present
-
-
 def run_metrics(
     result: RunResult,
     world: World,
@@ -199,7 +191,7 @@ def run_metrics(
     shortest = shortest_reference_m(world, radius_m) if shortest_path_m is None else shortest_path_m
     if shortest_path_final_m is not None:
         shortest_final = shortest_path_final_m
-    elif _changes_solids(world):
+    elif solids_differ(world.at(0), world.at(np.iinfo(np.int64).max)):  # any change made
         shortest_final = shortest_reference_m(world, radius_m, final=True)
     else:
         shortest_final = shortest

@@ -195,8 +195,9 @@ class ProgressWatch:
         return False
 
 
-def known_solids_differ(before: World, after: World) -> bool:
-    """Whether a change altered what the planner knows (a doorway, a known obstacle)."""
+def solids_differ(before: World, after: World) -> bool:
+    """Whether two states of a world differ in their static solids (a doorway open or closed,
+    an obstacle present or not); of the known worlds, whether the planner must hear of it."""
     doors = [d.is_open for d in before.doorways] != [d.is_open for d in after.doorways]
     obstacles = [o.present for o in before.obstacles] != [o.present for o in after.obstacles]
     return doors or obstacles
@@ -372,7 +373,7 @@ class RunRules:
         self.waiting = waiting
         period = self.settings.avoid_period_ms
         self.retry_ms = (now_ms // period + 1) * period
-        replan = bool(applied) and known_solids_differ(before.known(), self.world.known())
+        replan = bool(applied) and solids_differ(before.known(), self.world.known())
         return applied, replan
 
     def plan(self, pose: Pose, now_ms: int, reason: str) -> Checkpoints:
