@@ -4,6 +4,8 @@ for bit (``hnav train resume=RUN_DIR``).  Schema ``hybridnav.ekm_checkpoint``.""
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -65,8 +67,15 @@ def read_checkpoint(
 ) -> TrialState:
     """A trial state from :func:`write_checkpoint`; refuses one from another configuration."""
     path = Path(path)
-    try:
+    with _readable(path):
         return _read_checkpoint(path, fingerprint, settings, arena, streams)
+
+
+@contextmanager
+def _readable(path: Path) -> Iterator[None]:
+    """A damaged checkpoint's error as one line naming the file."""
+    try:
+        yield
     except (OSError, RuntimeError, KeyError, ValueError, TypeError) as err:
         # ValueError includes a garbled JSON attribute (json.JSONDecodeError)
         raise HybridNavError(f"{path}: unreadable checkpoint ({err})") from err
@@ -124,8 +133,5 @@ def checkpoint_origin(path: str | Path) -> tuple[str, int]:
     """A checkpoint's fingerprint (the settings it was trained with) and its step, read cheaply
     so a resume is checked before any work."""
     path = Path(path)
-    try:
-        with open_checked(path, CHECKPOINT_SCHEMA, CHECKPOINT_VERSION) as f:
-            return str(read_attr(f, "fingerprint", path)), int(read_attr(f, "steps_done", path))
-    except (OSError, RuntimeError, KeyError, ValueError, TypeError) as err:
-        raise HybridNavError(f"{path}: unreadable checkpoint ({err})") from err
+    with _readable(path), open_checked(path, CHECKPOINT_SCHEMA, CHECKPOINT_VERSION) as f:
+        return str(read_attr(f, "fingerprint", path)), int(read_attr(f, "steps_done", path))
