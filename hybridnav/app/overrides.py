@@ -88,9 +88,14 @@ def use_plugin_confs() -> None:
     Plugins.instance().register(PluginConfSearchPath)
 
 
+def conf_folders() -> list[tuple[str, Path]]:
+    """Every ``conf/`` folder on the search path by owner: hybridnav's first, then plugins'."""
+    return [("hybridnav", data_dir("conf")), *conf_dirs().items()]
+
+
 def _warn_shadowed(probe: list[str]) -> None:
     """One line on stderr when a selected option exists in several conf folders."""
-    folders = [("hybridnav", data_dir("conf")), *conf_dirs().items()]
+    folders = conf_folders()
     if len(folders) == 1:
         return
     for override in probe:
@@ -168,8 +173,7 @@ def _may_add(key: str) -> bool:
     top = key.split(".")[0]
     if "/" in key or top == "hydra" or top in GROUPS:
         return True
-    folders = [data_dir("conf"), *conf_dirs().values()]
-    return "." not in key and any((folder / key).is_dir() for folder in folders)
+    return "." not in key and any((folder / key).is_dir() for _, folder in conf_folders())
 
 
 def _compose_plain(verb: str) -> Any:

@@ -11,11 +11,11 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import yaml
 
-from hybridnav.app.overrides import VERB_GROUPS
-from hybridnav.plugins import conf_dirs
+from hybridnav.app.overrides import VERB_GROUPS, conf_folders
 from hybridnav.resources import data_dir
 
 
@@ -72,8 +72,7 @@ _SKIPPED = {"defaults", "hydra", "task_name", "paths"}
 
 
 def _options(group: str) -> list[str]:
-    folders = [data_dir("conf"), *conf_dirs().values()]
-    names = {p.stem for folder in folders for p in (folder / group).glob("*.yaml")}
+    names = {p.stem for _, folder in conf_folders() for p in (folder / group).glob("*.yaml")}
     return sorted(names)
 
 
@@ -81,13 +80,21 @@ def _conf_text(verb: str) -> str:
     return Path(data_dir("conf"), f"{verb}.yaml").read_text(encoding="utf-8")
 
 
+def _defaults_list(verb: str) -> list[Any]:
+    return list(yaml.safe_load(_conf_text(verb)).get("defaults", []))
+
+
+def _is_base(entry: Any) -> bool:
+    """Whether a defaults entry is a conf file the verb builds on (``- base``, ``- trials``)."""
+    return isinstance(entry, str) and Path(data_dir("conf"), f"{entry}.yaml").is_file()
+
+
 def _defaults(verb: str) -> dict[str, str | None]:
     """The verb's default option per group, through the files it builds on (``- base``...)."""
     chosen: dict[str, str | None] = {}
-    for entry in yaml.safe_load(_conf_text(verb)).get("defaults", []):
-        if isinstance(entry, str) and entry not in ("_self_",):
-            if Path(data_dir("conf"), f"{entry}.yaml").is_file():
-                chosen.update(_defaults(entry))
+    for entry in _defaults_list(verb):
+        if _is_base(entry):
+            chosen.update(_defaults(entry))
         elif isinstance(entry, dict):
             for key, value in entry.items():
                 if not str(key).startswith("override "):
@@ -98,8 +105,8 @@ def _defaults(verb: str) -> dict[str, str | None]:
 def _settings(verb: str) -> list[tuple[str, str, str]]:
     """The top-level settings of ``conf/<verb>.yaml`` (and what it builds on), with comments."""
     rows: list[tuple[str, str, str]] = []
-    for entry in yaml.safe_load(_conf_text(verb)).get("defaults", []):
-        if isinstance(entry, str) and Path(data_dir("conf"), f"{entry}.yaml").is_file():
+    for entry in _defaults_list(verb):
+        if _is_base(entry):
             rows += _settings(entry)
     for line in _conf_text(verb).splitlines():
         match = _SETTING.match(line)
