@@ -102,11 +102,16 @@ def test_a_change_that_waited_is_recorded_in_every_file(
     assert as_scheduled.min() < 0.0  # had it closed on time, it would have closed on the robot
 
 
+def _closing_run(compose_cfg: Callable[..., Any], tmp_path: Path) -> Any:
+    """``hnav run`` of the classic reacher in a world whose doorway closes at 5.12 s."""
+    return run(compose_cfg("run", f"world={detour(tmp_path, 0.2, 5120)}", "reacher=classic"))
+
+
 def test_version_1_files_still_read_without_the_changes(
     compose_cfg: Callable[..., Any], tmp_path: Path
 ) -> None:
-    """Files written before the changes were recorded (as the committed runs were)."""
-    out = run(compose_cfg("run", f"world={detour(tmp_path, 0.2, 5120)}", "reacher=classic"))
+    """Files written before the changes were recorded (every run before version 2)."""
+    out = _closing_run(compose_cfg, tmp_path)
     old = tmp_path / "v1.h5"
     shutil.copy(out.trajectory, old)
     with h5py.File(old, "a") as f:
@@ -130,7 +135,7 @@ def test_version_1_files_still_read_without_the_changes(
 def test_a_damaged_change_record_is_one_line_naming_it(
     compose_cfg: Callable[..., Any], tmp_path: Path
 ) -> None:
-    out = run(compose_cfg("run", f"world={detour(tmp_path, 0.2, 5120)}", "reacher=classic"))
+    out = _closing_run(compose_cfg, tmp_path)
     broken = tmp_path / "broken.h5"
     shutil.copy(out.trajectory, broken)
     with h5py.File(broken, "a") as f:
