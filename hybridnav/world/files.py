@@ -24,7 +24,7 @@ from hybridnav.world.geometry import (
     box_polygon,
     inside_solid,
     point_in_polygon,
-    polygon_edges,
+    polygon_self_intersects,
     signed_area,
     solid_geometry,
     thick_segment_polygon,
@@ -194,34 +194,6 @@ def _doorway(r: FieldReader, reflectance: float) -> Doorway:
     )
 
 
-def _self_intersects(polygon_m: FloatArray) -> bool:
-    """:func:`polygon_self_intersects` over every pair of edges at once.
-
-    The same pairs, the same arithmetic (that of :func:`segments_intersect`), so the same
-    answer; but in numpy blocks of edges against the edges after them instead of a Python call
-    per pair (the n**2 / 2 calls of a 1000-point polygon take seconds).
-    """
-    edges = polygon_edges(np.asarray(polygon_m, dtype=np.float64))
-    n = len(edges)
-    start, along = edges[:, :2], edges[:, 2:] - edges[:, :2]
-    low, high = 1e-9, 1 - 1e-9
-    rows = max(1, (1 << 18) // n)
-    for first in range(0, n - 2, rows):
-        i = np.arange(first, min(first + rows, n - 2))[:, None]
-        j = np.arange(first + 2, n)[None, :]
-        paired = (j >= i + 2) & ((i != 0) | (j != n - 1))  # non-adjacent edges
-        r, s = along[i[:, 0], None, :], along[None, first + 2 :, :]
-        denom = r[..., 0] * s[..., 1] - r[..., 1] * s[..., 0]
-        qp = start[None, first + 2 :, :] - start[i[:, 0], None, :]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (qp[..., 0] * s[..., 1] - qp[..., 1] * s[..., 0]) / denom
-            u = (qp[..., 0] * r[..., 1] - qp[..., 1] * r[..., 0]) / denom
-        crossing = (np.abs(denom) >= _TINY) & (low < t) & (t < high) & (low < u) & (u < high)
-        if (crossing & paired).any():
-            return True
-    return False
-
-
 def _polygon(r: FieldReader) -> FloatArray:
     polygon = r.points("points_m", minimum=3)
     if len(polygon) > MAX_POLYGON_POINTS:
@@ -230,7 +202,7 @@ def _polygon(r: FieldReader) -> FloatArray:
             f"got {len(polygon)}",
             "points_m",
         )
-    if _self_intersects(polygon):
+    if polygon_self_intersects(polygon):
         raise r.error(f"expected a simple polygon, got {show(polygon)} (edges cross)", "points_m")
     area = signed_area(polygon)
     if abs(area) < _TINY:

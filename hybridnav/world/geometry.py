@@ -224,15 +224,30 @@ def segments_intersect(s1: FloatArray, s2: FloatArray) -> bool:
 
 
 def polygon_self_intersects(polygon_m: FloatArray) -> bool:
-    """Whether any two non-adjacent edges of a closed polygon cross."""
+    """Whether any two non-adjacent edges of a closed polygon cross.
+
+    :func:`segments_intersect` over every such pair (the same arithmetic), in numpy blocks of
+    edges against the edges after them rather than a Python call per pair: the n**2 / 2 calls
+    of a 1000-point polygon would take seconds.
+    """
     edges = polygon_edges(np.asarray(polygon_m, dtype=np.float64))
     n = len(edges)
-    for i in range(n):
-        for j in range(i + 2, n):
-            if i == 0 and j == n - 1:
-                continue
-            if segments_intersect(edges[i], edges[j]):
-                return True
+    start, along = edges[:, :2], edges[:, 2:] - edges[:, :2]
+    low, high = 1e-9, 1 - 1e-9
+    rows = max(1, (1 << 18) // n)
+    for first in range(0, n - 2, rows):
+        i = np.arange(first, min(first + rows, n - 2))[:, None]
+        j = np.arange(first + 2, n)[None, :]
+        paired = (j >= i + 2) & ((i != 0) | (j != n - 1))  # non-adjacent edges
+        r, s = along[i[:, 0], None, :], along[None, first + 2 :, :]
+        denom = r[..., 0] * s[..., 1] - r[..., 1] * s[..., 0]
+        qp = start[None, first + 2 :, :] - start[i[:, 0], None, :]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (qp[..., 0] * s[..., 1] - qp[..., 1] * s[..., 0]) / denom
+            u = (qp[..., 0] * r[..., 1] - qp[..., 1] * r[..., 0]) / denom
+        crossing = (np.abs(denom) >= _EPS) & (low < t) & (t < high) & (low < u) & (u < high)
+        if (crossing & paired).any():
+            return True
     return False
 
 

@@ -23,7 +23,12 @@ from world_helpers import error_of
 from hybridnav.errors import HybridNavError
 from hybridnav.world import files, reader
 from hybridnav.world.files import list_worlds, load_world, world_from_dict, world_from_text
-from hybridnav.world.geometry import point_in_polygon, polygon_self_intersects
+from hybridnav.world.geometry import (
+    point_in_polygon,
+    polygon_edges,
+    polygon_self_intersects,
+    segments_intersect,
+)
 from hybridnav.world.reader import FieldReader
 
 HEAD = """\
@@ -422,7 +427,15 @@ def test_the_free_space_test_is_point_in_polygon_everywhere() -> None:
         np.testing.assert_array_equal(inside[:, k], point_in_polygon(points, polygon))
 
 
-def test_the_crossing_test_is_polygon_self_intersects() -> None:
+def _crossing_pair(polygon: np.ndarray) -> bool:
+    """The reference: :func:`segments_intersect` on each pair of non-adjacent edges in turn."""
+    edges = polygon_edges(polygon)
+    n = len(edges)
+    pairs = ((i, j) for i in range(n) for j in range(i + 2, n) if not (i == 0 and j == n - 1))
+    return any(segments_intersect(edges[i], edges[j]) for i, j in pairs)
+
+
+def test_the_crossing_test_is_the_pairwise_one() -> None:
     rng = np.random.default_rng(0)
     for trial in range(1500):
         n = int(rng.integers(3, 12))
@@ -433,7 +446,7 @@ def test_the_crossing_test_is_polygon_self_intersects() -> None:
             polygon = np.stack([np.cos(angle), np.sin(angle)], 1) * rng.random((n, 1))
         else:  # collinear and repeated points
             polygon = np.round(rng.random((n, 2)) * 3) / 3
-        assert files._self_intersects(polygon) == polygon_self_intersects(polygon)
+        assert polygon_self_intersects(polygon) == _crossing_pair(polygon)
 
 
 def test_polygon_and_checkpoint_limits(tmp_path: Path) -> None:
