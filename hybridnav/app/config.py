@@ -16,7 +16,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from hybridnav.errors import HybridNavError
-from hybridnav.io.files import make_folder, write_error
+from hybridnav.io.files import folder_error, make_folder
 from hybridnav.resources import data_dir
 
 
@@ -35,7 +35,7 @@ def fresh_folder(path: str | Path) -> Path:
         except FileExistsError:
             continue
         except OSError as err:
-            raise write_error(candidate, "output folder", err) from err
+            raise folder_error(candidate, "output folder", err) from err
         return candidate
     raise HybridNavError(f"{base}: 9,999 output folders of that name exist already")
 

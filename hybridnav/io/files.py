@@ -181,13 +181,18 @@ def atomic_copy(source: str | Path, path: str | Path, what: str = "file") -> Pat
     return atomic_write_bytes(path, data, what)
 
 
+def folder_error(path: str | Path, what: str, err: OSError) -> WriteError:
+    """The :class:`~hybridnav.errors.WriteError` for ``err`` while making the folder ``path``."""
+    return WriteError(f"{path}: cannot make the {what} ({os_reason(err, path)})")
+
+
 def make_folder(path: str | Path, what: str = "folder") -> Path:
     """``mkdir -p path``; a failure is a :class:`~hybridnav.errors.WriteError` naming it."""
     path = Path(path)
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as err:
-        raise WriteError(f"{path}: cannot make the {what} ({os_reason(err, path)})") from err
+        raise folder_error(path, what, err) from err
     return path
 
 
