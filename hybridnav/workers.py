@@ -72,20 +72,17 @@ def _start_worker(sink: object) -> None:
 def _stop(pool: ProcessPoolExecutor) -> None:
     """Cancel what has not started and end the workers now (3.14 has ``terminate_workers``).
 
-    SIGPIPE is ignored meanwhile: ``hnav`` gives it its default action (a closed stdout ends
-    it quietly), and the pool's own pipes to the ended workers would otherwise end it too.
+    SIGPIPE is ignored from here on: ``hnav`` gives it its default action (a closed stdout
+    ends it quietly), but the pool's pipes to the ended workers are still written to, up to
+    the interpreter's exit (the queue's feeder flushing cancelled items), and would end it by
+    SIGPIPE before it reports why it stopped.
     """
-    sigpipe = getattr(signal, "SIGPIPE", None)
-    main = threading.current_thread() is threading.main_thread()
-    saved = signal.signal(sigpipe, signal.SIG_IGN) if sigpipe is not None and main else None
-    try:
-        procs = list((getattr(pool, "_processes", None) or {}).values())
-        pool.shutdown(wait=False, cancel_futures=True)
-        for process in procs:
-            process.terminate()
-        for process in procs:
-            process.join(timeout=5)
-        pool.shutdown(wait=True)  # the pool's thread has seen them end: no pipe is used after
-    finally:
-        if saved is not None:
-            signal.signal(sigpipe, saved)  # type: ignore[arg-type]
+    if hasattr(signal, "SIGPIPE") and threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGPIPE, signal.SIG_IGN)
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in procs:
+        process.terminate()
+    for process in procs:
+        process.join(timeout=5)
+    pool.shutdown(wait=True)  # the pool's thread has seen them end
