@@ -85,4 +85,3 @@ def _stop(pool: ProcessPoolExecutor) -> None:
         process.terminate()
     for process in procs:
         process.join(timeout=5)
-    pool.shutdown(wait=True)  # the pool's thread has seen them end
