@@ -13,7 +13,13 @@ from typing import Annotated
 
 import typer
 
-from hybridnav.errors import EXIT_USER_ERROR, HybridNavError, interrupts, user_errors
+from hybridnav.errors import (
+    EXIT_USER_ERROR,
+    HybridNavError,
+    interrupts,
+    redeliver_lost_interrupts,
+    user_errors,
+)
 from hybridnav.resources import data_dir
 
 app = typer.Typer(
@@ -368,4 +374,5 @@ def main() -> None:
         # `hnav ... | head -1`: end quietly when the reader goes, as cat and grep do (exit 141)
         # instead of a BrokenPipeError traceback; result files are whole before any is named
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
+    redeliver_lost_interrupts()
     app()

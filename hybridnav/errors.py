@@ -48,6 +48,32 @@ class Interrupted(BaseException):
     """
 
 
+def redeliver_lost_interrupts() -> None:
+    """Keep a Ctrl-C that lands in a finaliser from being printed and lost.
+
+    A ``KeyboardInterrupt`` raised while Python runs a weakref callback or a ``__del__`` (the
+    garbage collector can run them at any bytecode) cannot propagate: Python prints
+    "Exception ignored in ..." with a traceback and drops it.  This hook drops the printout
+    instead and delivers the interrupt to the main thread again, so it reaches
+    :func:`interrupts` like any other Ctrl-C.  Other unraisable errors print as before.
+    """
+    import _thread
+    import threading
+
+    default = sys.__unraisablehook__
+
+    def hook(unraisable: sys.UnraisableHookArgs) -> None:
+        if isinstance(unraisable.exc_value, KeyboardInterrupt | Interrupted):
+            # from another thread, a moment later: raised here, it would be unraisable too
+            redeliver = threading.Timer(0.02, _thread.interrupt_main)
+            redeliver.daemon = True
+            redeliver.start()
+            return
+        default(unraisable)
+
+    sys.unraisablehook = hook
+
+
 @contextmanager
 def interrupts(nothing_kept: str = "nothing was written under a final name") -> Iterator[None]:
     """Turn Ctrl-C into one line on stderr (what was kept) and exit code 130, no traceback."""

@@ -44,6 +44,7 @@ from hybridnav.errors import (
     HybridNavError,
     Interrupted,
     WriteError,
+    redeliver_lost_interrupts,
 )
 from hybridnav.progress import JOB_LABEL_ENV
 
@@ -166,6 +167,7 @@ def prepare_job(cfg: DictConfig) -> None:
 
     if not in_sweep():
         return
+    redeliver_lost_interrupts()  # a job's worker process did not start at cli.main
     # jobs running side by side share the terminal: the parent draws the only bar, and each
     # job's lines (its workers' too: they inherit the environment) say which job they are
     os.environ["HNAV_PLAIN"] = "1"
