@@ -20,6 +20,7 @@ from hybridnav.signals import FloatArray
 from hybridnav.world.geometry import (
     clearance,
     disc_gap_m,
+    obstacle_gap_m,
     point_segment_distance,
     polygon_edges,
     polygon_gap_m,
@@ -110,12 +111,7 @@ def _nearest_surface(world: World, t_ms: int, xy_m: FloatArray) -> str:
             gaps.append((f"the closed doorway {d.name!r}", polygon_gap_m(xy_m, d.polygon_m)))
     for o in at.obstacles:
         if o.present:
-            gap = (
-                disc_gap_m(xy_m, o.center_m, o.radius_m)
-                if o.shape == "circle"
-                else polygon_gap_m(xy_m, o.polygon_m)
-            )
-            gaps.append((f"the obstacle {o.name!r}", gap))
+            gaps.append((f"the obstacle {o.name!r}", obstacle_gap_m(xy_m, o)))
     for mo in at.moving_obstacles:
         centre = np.asarray(mo.path.position_m(float(t_ms)), dtype=np.float64)
         gaps.append((f"the moving obstacle {mo.name!r}", disc_gap_m(xy_m, centre, mo.radius_m)))

@@ -23,7 +23,7 @@ from hybridnav.protocols import Planner
 from hybridnav.robot.sensing import sense_checkpoint
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import Checkpoints, FloatArray, Observation, Pose, SensoryInput
-from hybridnav.world.geometry import disc_gap_m, polygon_gap_m
+from hybridnav.world.geometry import obstacle_gap_m, polygon_gap_m
 from hybridnav.world.model import World, WorldChange
 
 REACHED = "reached"
@@ -249,11 +249,8 @@ def added_solid_near(world: World, change: WorldChange, xy_m: FloatArray, reach_
                 return polygon_gap_m(xy_m, door.polygon_m) < reach_m
     elif change.action == "add":
         for obstacle in world.obstacles:
-            if obstacle.name != change.target or obstacle.present:
-                continue
-            if obstacle.shape == "circle":
-                return disc_gap_m(xy_m, obstacle.center_m, obstacle.radius_m) < reach_m
-            return polygon_gap_m(xy_m, obstacle.polygon_m) < reach_m
+            if obstacle.name == change.target and not obstacle.present:
+                return obstacle_gap_m(xy_m, obstacle) < reach_m
     return False
 
 

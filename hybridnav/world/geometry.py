@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hybridnav.signals import FloatArray
-from hybridnav.world.model import World
+from hybridnav.world.model import Obstacle, World
 
 _EPS = 1e-12
 
@@ -125,6 +125,13 @@ def disc_gap_m(xy_m: FloatArray, center_m: FloatArray, radius_m: float) -> float
     """Distance from a point to a solid disc [m]; negative inside it."""
     point = np.asarray(xy_m, dtype=np.float64).reshape(2)
     return float(np.hypot(*(point - np.asarray(center_m, dtype=np.float64))) - radius_m)
+
+
+def obstacle_gap_m(xy_m: FloatArray, obstacle: Obstacle) -> float:
+    """Distance from a point to an obstacle's solid, disc or polygon [m] (present or not)."""
+    if obstacle.shape == "circle":
+        return disc_gap_m(xy_m, obstacle.center_m, obstacle.radius_m)
+    return polygon_gap_m(xy_m, obstacle.polygon_m)
 
 
 def inside_solid(
