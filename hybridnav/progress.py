@@ -23,8 +23,6 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
-from hybridnav.errors import redeliver_lost_interrupts
-
 _STOP = None
 
 
@@ -85,7 +83,6 @@ def attach_worker(queue: Any) -> None:
     """Pool initializer: send this worker's reports to ``queue`` (None: print them)."""
     global _sink
     _sink = None if queue is None else queue.put
-    redeliver_lost_interrupts()
 
 
 class _Display:

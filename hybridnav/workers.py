@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
-from typing import TypeVar
+from typing import Any, TypeVar
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -29,7 +29,7 @@ def parallel_map(
     the command as one line); the items not yet started are dropped, and those running are
     waited for, so no process outlives the call.
     """
-    from hybridnav.progress import attach_worker, worker_sink
+    from hybridnav.progress import worker_sink
 
     results: list[R] = []
     if workers <= 1 or len(items) <= 1:
@@ -41,7 +41,7 @@ def parallel_map(
     with ProcessPoolExecutor(
         min(workers, len(items)),
         mp_context=get_context("spawn"),
-        initializer=attach_worker,
+        initializer=_start_worker,
         initargs=(worker_sink(),),
     ) as pool:
         try:
@@ -55,3 +55,13 @@ def parallel_map(
             pool.shutdown(wait=True, cancel_futures=True)
             raise
     return results
+
+
+def _start_worker(progress_queue: Any) -> None:
+    """Pool initializer: report progress to the parent's display, and keep a Ctrl-C that
+    lands in a finaliser (:func:`~hybridnav.errors.redeliver_lost_interrupts`)."""
+    from hybridnav.errors import redeliver_lost_interrupts
+    from hybridnav.progress import attach_worker
+
+    attach_worker(progress_queue)
+    redeliver_lost_interrupts()
