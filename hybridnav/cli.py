@@ -302,7 +302,7 @@ def _forward(verb: str, ctx: typer.Context) -> None:
     main = hydra.main(version_base="1.3", config_path=str(data_dir("conf")), config_name=verb)
     saved, sys.argv = sys.argv, [f"hnav {verb}", *args]  # hydra reads sys.argv (hydra#1964)
     try:
-        # a sweep: progress, every job's failure, one summary, exit 2 or 1; Ctrl-C: one line
+        # a sweep: progress, every job's failure, one summary, exit 4, 2 or 1; Ctrl-C: one line
         with interrupts(_nothing_final(args)), supervise():
             main(jobs.JOBS[verb])()
     finally:

@@ -80,9 +80,9 @@ def _nothing_final(cfg: DictConfig, why: str) -> str:
 def _training_kept(cfg: DictConfig) -> str:
     """What Ctrl-C during ``hnav train`` leaves: the trials' checkpoints, and how to go on."""
     out = output_dir(cfg)
-    kept = sorted((out / "checkpoints").glob("trial_*.h5"))
     if (out / "ekm.h5").is_file():
         return f"the model was written: {out / 'ekm.h5'}"
+    kept = sorted((out / "checkpoints").glob("trial_*.h5"))
     if not kept:
         return f"no trial had reached its first test, so no checkpoint was kept in {out}"
     return (
