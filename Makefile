@@ -20,7 +20,7 @@ test-full:  ## every test, paper-scale ones included
 # HNAV_REQUIRE_CLUSTER=1 turns a missing launcher's skip into a failure
 cluster:  ## the Ray and submitit-local sweeps of docs/sweeps.md, in a venv of their own (.venv-cluster)
 	test -x .venv-cluster/bin/pytest || $(MAKE) cluster-venv
-	HNAV_REQUIRE_CLUSTER=1 .venv-cluster/bin/pytest -m cluster -rs tests/app/test_cluster.py
+	HNAV_REQUIRE_CLUSTER=1 .venv-cluster/bin/pytest -n 0 -m cluster -rs tests/app/test_cluster.py
 
 cluster-venv:  ## just make .venv-cluster (CI makes it while the main tests run)
 	python3 -m venv .venv-cluster && .venv-cluster/bin/pip install -q --no-compile -e ".[ray,slurm,test]"

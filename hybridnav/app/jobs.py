@@ -2,7 +2,8 @@
 
 ``hnav run`` hands :data:`JOBS` ``["run"]`` to Hydra, and so on; each turns a user error into
 one line and exit code 2 (or a failed sweep job), and prints where the outputs went.  They
-stay at module level so process-based launchers can pickle them.
+stay at module level so process-based launchers can pickle them.  What a job runs is imported
+when it runs: ``hnav run --cfg job`` and ``--help`` need Hydra, not numba and the simulator.
 """
 
 from __future__ import annotations
@@ -12,11 +13,8 @@ from collections.abc import Callable
 from omegaconf import DictConfig
 
 from hybridnav.app.config import output_dir
-from hybridnav.app.navigation import plan, run
 from hybridnav.app.sweeps import in_sweep, job_errors
-from hybridnav.app.training import evaluate_model, train
 from hybridnav.errors import EXIT_UNREACHABLE
-from hybridnav.runtime.rules import UNREACHABLE
 
 
 def run_job(cfg: DictConfig) -> None:
@@ -24,6 +22,9 @@ def run_job(cfg: DictConfig) -> None:
 
     An unreachable goal exits with code 3 (after writing its files) outside a sweep.
     """
+    from hybridnav.app.navigation import run
+    from hybridnav.runtime.rules import UNREACHABLE
+
     with job_errors(cfg, lambda: _nothing_final(cfg, "a run's files appear when it ends")):
         written = run(cfg)
     print(f"wrote {written.trajectory}")
@@ -34,6 +35,8 @@ def run_job(cfg: DictConfig) -> None:
 
 def plan_job(cfg: DictConfig) -> None:
     """``hnav plan`` under Hydra: print the checkpoints, draw them if asked; exit 3 if none."""
+    from hybridnav.app.navigation import plan
+
     with job_errors(cfg):
         out = plan(cfg)
         name = cfg.planner.name
@@ -61,6 +64,8 @@ def plan_job(cfg: DictConfig) -> None:
 
 def train_job(cfg: DictConfig) -> None:
     """``hnav train`` under Hydra."""
+    from hybridnav.app.training import train
+
     with job_errors(cfg, lambda: _training_kept(cfg)):
         path = train(cfg)
     print(f"wrote {path}")
@@ -68,6 +73,8 @@ def train_job(cfg: DictConfig) -> None:
 
 def eval_job(cfg: DictConfig) -> None:
     """``hnav eval`` under Hydra."""
+    from hybridnav.app.training import evaluate_model
+
     with job_errors(cfg, lambda: _nothing_final(cfg, "metrics.json appears when the test ends")):
         path = evaluate_model(cfg)
     print(f"wrote {path}")
