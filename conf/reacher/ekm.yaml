@@ -24,4 +24,6 @@ init_max_distance_m: 0.16           # initial weights: a regular grid over alpha
 init_matrix_scale: 0.05             # initial M_i entries uniform in +- this
 exploration_initial_mps: 0.0        # training-time command noise [m/s], annealed like eta; paper: 0
 exploration_final_mps: 0.0
+reversal: mirror                    # a target behind: the mirror of the move in front, negated; paper: none
+mirror_min_distance_m: 0.02         # ... for targets behind at least this far; closer ones are left to the map
 max_wheel_speed_mps: ${robot.max_wheel_speed_mps}   # c*

@@ -9,3 +9,4 @@ mapping: direct
 direction_band_rad: 0.3
 exploration_initial_mps: 0.03
 exploration_final_mps: 0.03
+reversal: none                      # the baseline as the paper has it (the mirror is the indirect map's option)

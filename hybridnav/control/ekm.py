@@ -42,6 +42,10 @@ def compiled() -> ModuleType:
     return _COMPILED
 
 
+_BEFORE_IT_EXISTED: dict[str, Any] = {"reversal": "none"}
+"""Settings added after model files were first written, at the value those files ran with."""
+
+
 @dataclass(frozen=True, slots=True)
 class EkmSettings:
     """Hyperparameters of the EKM; the defaults are the ones measured best (docs/ekm.md).
@@ -74,6 +78,12 @@ class EkmSettings:
         exploration_initial_mps, exploration_final_mps: while training, each command gets
             Gaussian noise of this standard deviation per wheel, annealed like eta (0: none,
             the paper); the move it makes is learned with the command actually sent.
+        reversal: ``mirror`` serves a target behind the robot by the reversal symmetry of a
+            differential drive (the negated command for its mirror image in front) and
+            learns reversing moves as their mirror images; ``none`` (the paper) leaves the
+            map to learn what it can on its own, which in our trials is driving forward only.
+        mirror_min_distance_m: the mirror serves targets behind at least this far away;
+            closer ones are left to the map (switching ends there makes the robot dither).
         max_wheel_speed_mps: c* of Eq. 5.
     """
 
@@ -97,6 +107,8 @@ class EkmSettings:
     init_matrix_scale: float = 0.05
     exploration_initial_mps: float = 0.0
     exploration_final_mps: float = 0.0
+    reversal: str = "mirror"
+    mirror_min_distance_m: float = 0.02
     max_wheel_speed_mps: float = 0.16
 
     def __post_init__(self) -> None:
@@ -107,6 +119,7 @@ class EkmSettings:
             "angle_branch": ("neuron", "wrapped"),
             "schedule": SCHEDULES,
             "matrix_step": MATRIX_STEPS,
+            "reversal": ep.REVERSALS,
         }
         for name, allowed in choices.items():
             value = getattr(self, name)
@@ -127,6 +140,7 @@ class EkmSettings:
             "init_matrix_scale",
             "exploration_initial_mps",
             "exploration_final_mps",
+            "mirror_min_distance_m",
         ):
             check_number(f"{where}.{name}", getattr(self, name), ge=0)
         for name in ("init_max_distance_m", "max_wheel_speed_mps"):
@@ -159,6 +173,8 @@ class EkmSettings:
         p[ep.E_BRANCH] = 1.0 if self.angle_branch == "neuron" else 0.0
         p[ep.E_EXPLORE_INITIAL] = self.exploration_initial_mps
         p[ep.E_EXPLORE_FINAL] = self.exploration_final_mps
+        p[ep.E_REVERSAL] = ep.REVERSALS[self.reversal]
+        p[ep.E_MIRROR_MIN_D] = self.mirror_min_distance_m
         return p
 
     def as_dict(self) -> dict[str, Any]:
@@ -169,6 +185,8 @@ class EkmSettings:
     def from_mapping(cls, params: dict[str, Any], source: str | None = None) -> EkmSettings:
         """Build from configured values, or from a file's (``source`` names it in errors)."""
         prefix = f"{source}: " if source else ""
+        if source:  # a file written before a setting existed ran without it
+            params = {**_BEFORE_IT_EXISTED, **params}
         reject_unknown_keys(
             params, [f.name for f in fields(cls)], f"{prefix}reacher", "EKM setting"
         )

@@ -40,7 +40,10 @@ from hybridnav.control.ekm_params import (
     E_MATRIX_STEP,
     E_SCHEDULE,
     E_SIGMA_FINAL,
+    E_MIRROR_MIN_D,
+    E_REVERSAL,
     E_SIGMA_INITIAL,
+    REVERSAL_MIRROR,
 )
 
 _HERE = Path(__file__).resolve()
@@ -51,6 +54,34 @@ drop_stale_cache(
 
 @njit(cache=True)
 def ekm_command(alpha_rad, d_m, weights, matrices, outputs, params):
+    """Motor control (§2.2), for a target behind through the reversal mirror if so set.
+
+    ``reversal: mirror`` (a departure, docs/ekm.md): a differential drive that reverses both
+    wheels from rest mirrors its move front to back, (alpha, d) -> (pi - alpha, d).  A
+    target behind the robot (|alpha| > pi/2) at least ``mirror_min_distance_m`` away gets
+    the negated command the map gives for its mirror image in front.  Closer in, the map
+    alone makes the final approach: switching ends there made the robot dither.
+    """
+    if (
+        int(params[E_REVERSAL]) == REVERSAL_MIRROR
+        and abs(alpha_rad) > 0.5 * math.pi
+        and d_m >= params[E_MIRROR_MIN_D]
+    ):
+        left, right = map_command(
+            mirrored(alpha_rad), d_m, weights, matrices, outputs, params
+        )
+        return -left, -right
+    return map_command(alpha_rad, d_m, weights, matrices, outputs, params)
+
+
+@njit(cache=True)
+def mirrored(alpha_rad):
+    """A direction reflected front to back, pi - alpha, in [-pi, pi)."""
+    return angle_difference(math.pi - alpha_rad, 0.0)
+
+
+@njit(cache=True)
+def map_command(alpha_rad, d_m, weights, matrices, outputs, params):
     """Motor control (§2.2): the winner for u_p = (alpha, d), then c_p by Eq. 5 (or c_k).
 
     A map whose outputs overflowed (the plain Eq. 8 step can diverge) commands a stop
@@ -80,7 +111,13 @@ def ekm_learn(
     The winner for the displacement v (Eq. 2), then Eq. 8 (or its direct-mapping analogue)
     and Eq. 6 over its Gaussian neighbourhood, with eta and the width from their schedules.
     Returns the winner.
+
+    With ``reversal: mirror`` a move that ended behind the robot (|alpha| > pi/2) is learned
+    as its mirror image, (pi - alpha, d) with -c: the map keeps the front half, the half
+    the mirror serves targets behind from.
     """
+    if int(params[E_REVERSAL]) == REVERSAL_MIRROR and abs(v_alpha_rad) > 0.5 * math.pi:
+        v_alpha_rad, c_left, c_right = mirrored(v_alpha_rad), -c_left, -c_right
     k = winner(
         v_alpha_rad, v_d_m, weights, params[E_GAMMA_ALPHA], params[E_GAMMA_D], params[E_BAND]
     )

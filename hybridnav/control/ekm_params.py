@@ -6,6 +6,8 @@ change (see :func:`hybridnav._numba_cache.drop_stale_cache`).
 
 INDIRECT, DIRECT = 0, 1
 MAPPINGS = {"indirect": INDIRECT, "direct": DIRECT}
+REVERSAL_NONE, REVERSAL_MIRROR = 0, 1
+REVERSALS = {"none": REVERSAL_NONE, "mirror": REVERSAL_MIRROR}
 
 (
     E_MAPPING,
@@ -25,5 +27,7 @@ MAPPINGS = {"indirect": INDIRECT, "direct": DIRECT}
     E_BRANCH,
     E_EXPLORE_INITIAL,
     E_EXPLORE_FINAL,
-) = range(17)
-N_PARAMS = 17
+    E_REVERSAL,
+    E_MIRROR_MIN_D,
+) = range(19)
+N_PARAMS = 19
