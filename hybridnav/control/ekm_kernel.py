@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 from numba import njit
 
 from hybridnav._numba_cache import drop_stale_cache
@@ -62,16 +63,20 @@ def ekm_command(alpha_rad, d_m, weights, matrices, outputs, params):
     the negated command the map gives for its mirror image in front.  Closer in, the map
     alone makes the final approach: switching ends there made the robot dither.
     """
-    if (
+    if _through_mirror(alpha_rad, d_m, params):
+        left, right = map_command(mirrored(alpha_rad), d_m, weights, matrices, outputs, params)
+        return -left, -right
+    return map_command(alpha_rad, d_m, weights, matrices, outputs, params)
+
+
+@njit(cache=True)
+def _through_mirror(alpha_rad, d_m, params):
+    """Whether ``reversal: mirror`` serves (alpha, d): behind the robot, and not too close."""
+    return (
         int(params[E_REVERSAL]) == REVERSAL_MIRROR
         and abs(alpha_rad) > 0.5 * math.pi
         and d_m >= params[E_MIRROR_MIN_D]
-    ):
-        left, right = map_command(
-            mirrored(alpha_rad), d_m, weights, matrices, outputs, params
-        )
-        return -left, -right
-    return map_command(alpha_rad, d_m, weights, matrices, outputs, params)
+    )
 
 
 @njit(cache=True)
@@ -112,9 +117,10 @@ def ekm_learn(
     and Eq. 6 over its Gaussian neighbourhood, with eta and the width from their schedules.
     Returns the winner.
 
-    With ``reversal: mirror`` a move that ended behind the robot (|alpha| > pi/2) is learned
-    as its mirror image, (pi - alpha, d) with -c: the map keeps the front half, the half
-    the mirror serves targets behind from.
+    With ``reversal: mirror`` a move that ended behind the robot (|alpha| > pi/2), however
+    short, is learned as its mirror image, (pi - alpha, d) with -c: the map keeps the front
+    half.  (Mirroring only the moves the command mirror serves, d >= mirror_min_distance_m,
+    passed the CI-sized test but gave E 2.0 mm and 4 % capped at paper scale.)
     """
     if int(params[E_REVERSAL]) == REVERSAL_MIRROR and abs(v_alpha_rad) > 0.5 * math.pi:
         v_alpha_rad, c_left, c_right = mirrored(v_alpha_rad), -c_left, -c_right
@@ -133,10 +139,18 @@ def ekm_learn(
     normalised = int(params[E_MATRIX_STEP]) == STEP_NORMALISED
     epsilon = params[E_EPSILON]
     two_sigma2 = 2.0 * sigma * sigma
+    # G(k, i) = g(row gap) g(column gap) on the lattice's whole-number coordinates: a table
+    # of g for each gap costs a few exps per update instead of one per neuron
+    span = int(
+        max(lattice[:, 0].max() - lattice[:, 0].min(), lattice[:, 1].max() - lattice[:, 1].min())
+    )
+    gauss = np.empty(span + 1)
+    for m in range(span + 1):
+        gauss[m] = math.exp(-(m * m) / two_sigma2)
     for i in range(weights.shape[0]):
-        d_row = lattice[i, 0] - lattice[k, 0]
-        d_col = lattice[i, 1] - lattice[k, 1]
-        rate = eta * math.exp(-(d_row * d_row + d_col * d_col) / two_sigma2)
+        d_row = abs(lattice[i, 0] - lattice[k, 0])
+        d_col = abs(lattice[i, 1] - lattice[k, 1])
+        rate = eta * gauss[int(d_row)] * gauss[int(d_col)]
         w_alpha = weights[i, 0]
         if direct:
             outputs[i, 0] += rate * (c_left - outputs[i, 0])

@@ -17,7 +17,7 @@ from numba import njit
 from hybridnav._numba_cache import drop_stale_cache
 from hybridnav.robot.ir import ir_reading
 from hybridnav.robot.kinematics import drive_step
-from hybridnav.robot.motors import motor_step, shape_command
+from hybridnav.robot.motors import LAG, motor_step, shape_command
 from hybridnav.sim.params import (
     P_ACCEL,
     P_IR_MAX,
@@ -176,17 +176,46 @@ def advance_kernel(
     reach_m = bound_mps * n_substeps * dt_s + 1e-6
     static_gap, _, _ = _nearest(state[0], state[1], t0_s, segments, circles, _NO_MOVING)
     if static_gap - radius_m > reach_m:
-        segments, circles = _NO_SEGMENTS, _NO_CIRCLES
+        segments, circles = segments[:0], circles[:0]
+    # the same arithmetic as motor_step and drive_step, in the same order (so the same bits),
+    # with what does not change between substeps taken out of the loop: the lag's decay and
+    # the sine and cosine of the heading, which each substep's arc ends on and the next
+    # starts from (a third of the time of a training trial went to these)
+    nothing_near = segments.shape[0] == 0 and circles.shape[0] == 0 and moving.shape[0] == 0
+    lag = motor_model == LAG
+    decay = math.exp(-dt_s / tau_s) if lag else 0.0
+    kept = 1.0 - decay
+    sin_h, cos_h = math.sin(state[2]), math.cos(state[2])
     for k in range(n_substeps):
         t_s = t0_s + (k + 1) * dt_s
-        left, mean_left = _motor_step(state[3], target[0], dt_s, motor_model, tau_s, accel_mps2)
-        right, mean_right = _motor_step(state[4], target[1], dt_s, motor_model, tau_s, accel_mps2)
+        if lag:
+            gap_left, gap_right = state[3] - target[0], state[4] - target[1]
+            left = target[0] + gap_left * decay
+            right = target[1] + gap_right * decay
+            mean_left = target[0] + gap_left * tau_s * kept / dt_s
+            mean_right = target[1] + gap_right * tau_s * kept / dt_s
+        else:
+            left, mean_left = _motor_step(state[3], target[0], dt_s, motor_model, tau_s, accel_mps2)
+            right, mean_right = _motor_step(
+                state[4], target[1], dt_s, motor_model, tau_s, accel_mps2
+            )
         if moving.shape[0] > 0 and _push_out(state, t_s, radius_m, segments, circles, moving):
             contact = True
-        x, y, heading = _drive_step(
-            state[0], state[1], state[2], mean_left, mean_right, dt_s, wheel_base_m
-        )
-        if _clear(x, y, t_s, radius_m, segments, circles, moving):
+        v = 0.5 * (mean_left + mean_right)
+        turn = (mean_right - mean_left) / wheel_base_m * dt_s
+        if abs(turn) < 1e-9:
+            x, y, heading = _drive_step(
+                state[0], state[1], state[2], mean_left, mean_right, dt_s, wheel_base_m
+            )
+            sin_h, cos_h = math.sin(heading), math.cos(heading)
+        else:
+            radius = v / ((mean_right - mean_left) / wheel_base_m)
+            heading = state[2] + turn
+            sin_new, cos_new = math.sin(heading), math.cos(heading)
+            x = state[0] + radius * (sin_new - sin_h)
+            y = state[1] - radius * (cos_new - cos_h)
+            sin_h, cos_h = sin_new, cos_new
+        if nothing_near or _clear(x, y, t_s, radius_m, segments, circles, moving):
             state[0], state[1] = x, y
         else:
             dist, _, _ = _nearest(x, y, t_s, segments, circles, moving)
