@@ -21,7 +21,6 @@ from hybridnav.control.ekm_equations import (
     motor_command,
     on_branch,
     scheduled,
-    winner,
 )
 from hybridnav.control.ekm_params import (
     DIRECT,
@@ -39,10 +38,10 @@ from hybridnav.control.ekm_params import (
     E_GAMMA_D,
     E_MAPPING,
     E_MATRIX_STEP,
-    E_SCHEDULE,
-    E_SIGMA_FINAL,
     E_MIRROR_MIN_D,
     E_REVERSAL,
+    E_SCHEDULE,
+    E_SIGMA_FINAL,
     E_SIGMA_INITIAL,
     REVERSAL_MIRROR,
 )
@@ -70,6 +69,31 @@ def ekm_command(alpha_rad, d_m, weights, matrices, outputs, params):
 
 
 @njit(cache=True)
+def nearest_neuron(alpha_rad, d_m, weights, gamma_alpha, gamma_d, band_rad):
+    """Eq. 2 (with Eqs. 3-4) in one pass over the neurons, without temporary arrays.
+
+    :func:`~hybridnav.control.ekm_equations.winner` is the vectorised statement of the same
+    rule (a test holds the two equal); it allocated five arrays a call, which cost a fifth
+    of a training trial.  Squared distances order the neurons as Eq. 3's distances do.
+    """
+    n = weights.shape[0]
+    floor_gap = np.inf
+    if band_rad < np.inf:
+        for i in range(n):
+            floor_gap = min(floor_gap, abs(angle_difference(alpha_rad, weights[i, 0])))
+    best, best_i = np.inf, 0
+    for i in range(n):
+        d_alpha = angle_difference(alpha_rad, weights[i, 0])
+        if band_rad < np.inf and abs(d_alpha) > floor_gap + band_rad:
+            continue
+        d_d = d_m - weights[i, 1]
+        distance2 = gamma_alpha * d_alpha * d_alpha + gamma_d * d_d * d_d
+        if distance2 < best:
+            best, best_i = distance2, i
+    return best_i
+
+
+@njit(cache=True)
 def _through_mirror(alpha_rad, d_m, params):
     """Whether ``reversal: mirror`` serves (alpha, d): behind the robot, and not too close."""
     return (
@@ -92,7 +116,9 @@ def map_command(alpha_rad, d_m, weights, matrices, outputs, params):
     A map whose outputs overflowed (the plain Eq. 8 step can diverge) commands a stop
     rather than a non-finite speed.
     """
-    k = winner(alpha_rad, d_m, weights, params[E_GAMMA_ALPHA], params[E_GAMMA_D], params[E_BAND])
+    k = nearest_neuron(
+        alpha_rad, d_m, weights, params[E_GAMMA_ALPHA], params[E_GAMMA_D], params[E_BAND]
+    )
     if int(params[E_MAPPING]) == DIRECT:
         left, right = outputs[k, 0], outputs[k, 1]
     else:
@@ -124,7 +150,7 @@ def ekm_learn(
     """
     if int(params[E_REVERSAL]) == REVERSAL_MIRROR and abs(v_alpha_rad) > 0.5 * math.pi:
         v_alpha_rad, c_left, c_right = mirrored(v_alpha_rad), -c_left, -c_right
-    k = winner(
+    k = nearest_neuron(
         v_alpha_rad, v_d_m, weights, params[E_GAMMA_ALPHA], params[E_GAMMA_D], params[E_BAND]
     )
     kind = int(params[E_SCHEDULE])

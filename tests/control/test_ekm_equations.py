@@ -38,7 +38,7 @@ from hybridnav.control.ekm_equations import (
     weighted_distance,
     winner,
 )
-from hybridnav.control.ekm_kernel import ekm_command, ekm_learn
+from hybridnav.control.ekm_kernel import ekm_command, ekm_learn, nearest_neuron
 from hybridnav.control.ekm_params import (
     DIRECT,
     E_ANNEAL_STEPS,
@@ -816,3 +816,71 @@ def test_compiled_learn_matches_python(rng: np.random.Generator, regular: bool) 
             np.testing.assert_allclose(weights, w_ref, rtol=0.0, atol=1e-12)
             np.testing.assert_allclose(matrices, m_ref, rtol=0.0, atol=1e-12)
             np.testing.assert_allclose(outputs, o_ref, rtol=0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("band", [math.inf, 0.0, 0.3])
+def test_the_compiled_one_pass_winner_is_eq_2(rng: np.random.Generator, band: float) -> None:
+    """The kernel's winner search, one pass without temporaries, picks Eq. 2's neuron."""
+    weights = np.stack([rng.uniform(-math.pi, math.pi, 225), rng.uniform(0, 0.16, 225)], axis=1)
+    for alpha, d in zip(rng.uniform(-math.pi, math.pi, 200), rng.uniform(0, 0.4, 200), strict=True):
+        assert nearest_neuron(alpha, d, weights, 1.0, 1000.0, band) == winner(
+            alpha, d, weights, 1.0, 1000.0, band
+        )
+
+
+def test_a_target_behind_gets_the_mirror_of_the_command_in_front(
+    rng: np.random.Generator,
+) -> None:
+    """reversal=mirror: (alpha, d) behind, at least mirror_min_distance_m away, is served by
+    the negated command for (pi - alpha, d); closer in, and in front, the map itself."""
+    from dataclasses import replace
+
+    from hybridnav.control.ekm import EkmModel, EkmSettings
+
+    mirror = EkmModel.initial(EkmSettings(reversal="mirror"), rng)
+    plain = replace(mirror, settings=EkmSettings(reversal="none"))
+    plain.__post_init__()
+    args = (mirror.sensory_weights, mirror.control_matrices, mirror.direct_outputs)
+    for alpha in (2.0, -2.5, 3.1):
+        left, right = ekm_command(alpha, 0.1, *args, mirror.packed)
+        front = math.pi - alpha if alpha > 0 else -math.pi - alpha
+        ref_left, ref_right = ekm_command(front, 0.1, *args, plain.packed)
+        assert (left, right) == pytest.approx((-ref_left, -ref_right))
+        assert ekm_command(alpha, 0.01, *args, mirror.packed) == ekm_command(
+            alpha, 0.01, *args, plain.packed
+        )
+    assert ekm_command(0.4, 0.1, *args, mirror.packed) == ekm_command(0.4, 0.1, *args, plain.packed)
+
+
+@pytest.mark.parametrize("command", [(0.1, 0.12), (0.16, -0.05), (-0.03, 0.14)])
+def test_from_rest_the_reversed_command_makes_the_mirrored_move(
+    command: tuple[float, float],
+) -> None:
+    """The premise of reversal=mirror: from rest, -c moves a differential drive (lag
+    motors included) from the origin to (-x, y), that is from (alpha, d) to (pi - alpha, d)."""
+    from hybridnav.robot.spec import RobotSpec
+    from hybridnav.sim.kernel import advance_packed
+    from hybridnav.trials.arena import Arena
+    from hybridnav.world.files import load_world, resolve_world
+
+    arena = Arena.of(
+        RobotSpec(noise=False), load_world(resolve_world("open_field")), 8, "slide", 1024, 128
+    )
+    ends = []
+    for sign in (1.0, -1.0):
+        state = np.zeros(5)
+        target = np.array([sign * command[0], sign * command[1]])
+        advance_packed(
+            state,
+            target,
+            128,
+            0.008,
+            0.0,
+            arena.robot,
+            np.zeros((0, 4)),
+            np.zeros((0, 3)),
+            np.zeros((0, 7)),
+        )
+        ends.append(state[:2].copy())
+    forward, reverse = ends
+    np.testing.assert_allclose(reverse, [-forward[0], forward[1]], atol=1e-12)
