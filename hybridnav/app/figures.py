@@ -107,6 +107,14 @@ def draw_figures(run_dirs: Sequence[Path], out_dir: Path) -> list[Path]:
     if results and oracle is not None:
         results["oracle"] = oracle
         written += save_figure(figure_5(results), out_dir, "fig5_reaching")
-    maps = {mapping: m.trial_model().sensory_weights for mapping, m in models.items()}
-    written += save_figure(figure_6(maps), out_dir, "fig6_self_organisation")
+    from hybridnav.trials.assessment import mirror_images
+
+    trial_models = {mapping: m.trial_model() for mapping, m in models.items()}
+    maps = {mapping: model.sensory_weights for mapping, model in trial_models.items()}
+    images = {mapping: mirror_images(model) for mapping, model in trial_models.items()}
+    written += save_figure(
+        figure_6(maps, {k: v for k, v in images.items() if len(v)}),
+        out_dir,
+        "fig6_self_organisation",
+    )
     return written

@@ -349,18 +349,19 @@ def evaluate_model(cfg: DictConfig) -> Path:
     return path
 
 
-def _figures(m: ReachingMetrics, epsilons: tuple[float, ...]) -> ReachingFigures:
-    def by_epsilon(values: tuple[float, ...]) -> dict[str, float | None]:
-        return {
-            epsilon_key(e): (None if math.isnan(v) else v)
-            for e, v in zip(epsilons, values, strict=True)
-        }
+def _by_epsilon(values: tuple[float, ...], epsilons: tuple[float, ...]) -> dict[str, float | None]:
+    return {
+        epsilon_key(e): (None if math.isnan(v) else v)
+        for e, v in zip(epsilons, values, strict=True)
+    }
 
+
+def _figures(m: ReachingMetrics, epsilons: tuple[float, ...]) -> ReachingFigures:
     return ReachingFigures(
         mean_positioning_error_m=m.mean_positioning_error_m,
         median_positioning_error_m=m.median_positioning_error_m,
-        reach_probability=by_epsilon(m.reach_probability),
-        time_to_target_steps_per_m=by_epsilon(m.time_to_target_steps_per_m),
+        reach_probability=_by_epsilon(m.reach_probability, epsilons),
+        time_to_target_steps_per_m=_by_epsilon(m.time_to_target_steps_per_m, epsilons),
         capped_fraction=m.capped_fraction,
     )
 
@@ -415,6 +416,20 @@ def training_metrics(
         oracle_forward_only=_figures(evaluation.oracle_forward, eps),
         per_trial=per_trial,
         timing=timing,
+        time_to_target_by_leg={
+            f"{low:g}-{high:g}": {
+                "ekm": _by_epsilon(ekm, eps),
+                "oracle": _by_epsilon(oracle_t, eps),
+            }
+            for (low, high), (ekm, oracle_t) in evaluation.by_leg.items()
+        },
+        map_shape={
+            "sector_edges_rad": list(evaluation.shape.sector_edges_rad),
+            "neurons_per_sector": list(evaluation.shape.neurons_per_sector),
+            "behind": evaluation.shape.behind,
+            "behind_with_mirror_images": evaluation.shape.behind_with_mirror_images,
+            "max_distance_m": evaluation.shape.max_distance_m,
+        },
     )
 
 
@@ -441,4 +456,20 @@ def summary(
                 f"(oracle {o.time_to_target_steps_per_m[k]:.2f}, "
                 f"x{m.time_to_target_steps_per_m[k] / o.time_to_target_steps_per_m[k]:.2f})"
             )
+    if 0.025 in eps:
+        k = eps.index(0.025)
+        legs = ", ".join(
+            f"{low:g}-{high:g} m {ekm[k]:.2f} (oracle {oracle[k]:.2f})"
+            for (low, high), (ekm, oracle) in evaluation.by_leg.items()
+        )
+        lines.append(f"  T(25 mm) by leg: {legs}")
+    shape = evaluation.shape
+    behind = f"{shape.behind:.1f}"
+    if shape.behind_with_mirror_images != shape.behind:
+        behind += f" ({shape.behind_with_mirror_images:.1f} with the mirror images)"
+    lines.append(
+        f"  map: largest d_i {1000 * shape.max_distance_m:.0f} mm; neurons at |alpha| >= 2.9 rad "
+        f"and d >= 50 mm: {behind}; per 45 deg sector: "
+        + " ".join(f"{c:.0f}" for c in shape.neurons_per_sector)
+    )
     return "\n".join(lines)

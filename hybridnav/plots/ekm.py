@@ -350,12 +350,17 @@ def _nice_ceiling(value: float, step: float = 0.02) -> float:
     return math.ceil(round(value / step, 9)) * step
 
 
-def figure_6(maps: Mapping[str, np.ndarray]) -> Figure:
+def figure_6(
+    maps: Mapping[str, np.ndarray], mirrored: Mapping[str, np.ndarray] | None = None
+) -> Figure:
     """Fig. 6, "Self-organization results of EKM": each dot one neuron's w_i = (α_i, d_i).
 
     Args:
         maps: the trained weights ``(N, 2)`` per panel (column 0 α [rad], column 1 d [m]),
             keyed by the panel's name; the panels are lettered (a), (b), ... in key order.
+        mirrored: for a panel whose map drives targets behind the robot by the reversal
+            symmetry (``reversal=mirror``), the points ``(M, 2)`` it drives by there: drawn
+            as hollow circles and named in a legend, so they are not mistaken for neurons.
 
     Returns:
         A new figure with one axes per key, side by side, sharing the d axis (0 up to at least
@@ -380,8 +385,15 @@ def figure_6(maps: Mapping[str, np.ndarray]) -> Figure:
         if np.isnan(weights).any():
             raise HybridNavError(f"{where}: weights contain NaN")
         checked[key] = weights
+    images = {
+        key: _array(f"figure_6: mirror images {key!r}", "points", value, 2)
+        for key, value in (mirrored or {}).items()
+    }
+    unknown = sorted(set(images) - set(checked))
+    if unknown:
+        raise HybridNavError(f"figure_6: mirror images for {unknown[0]!r}, which has no map")
 
-    every = np.concatenate(list(checked.values()))
+    every = np.concatenate([*checked.values(), *images.values()])
     d_bottom = min(0.0, float(every[:, 1].min()))
     # room above the largest d for its label: the top 12 % of the axis
     headroom = (float(every[:, 1].max()) - 0.12 * d_bottom) / 0.88
@@ -403,7 +415,22 @@ def figure_6(maps: Mapping[str, np.ndarray]) -> Figure:
             linewidths=0,
             zorder=3,
             clip_on=False,  # neurons at alpha = +-pi or d = 0 are whole dots on the frame
+            label="neurons $w_i$",
         )
+        if key in images:
+            ax.scatter(
+                images[key][:, 0],
+                images[key][:, 1],
+                s=6,
+                facecolors="none",
+                edgecolors="0.5",
+                marker="o",
+                linewidths=0.5,
+                zorder=2,
+                clip_on=False,
+                label=r"mirror images $(\pi-\alpha_i, d_i)$",
+            )
+            ax.legend(loc="upper left", frameon=False, fontsize=TICK_FONT_SIZE, handletextpad=0.2)
         # a dotted line at the largest d, labelled just above it: the space there is empty
         d_max = float(weights[:, 1].max())
         ax.axhline(d_max, linestyle=":", linewidth=0.7, color="0.45", zorder=2)

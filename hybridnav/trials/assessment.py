@@ -72,20 +72,109 @@ class ReachingMetrics:
         legs = np.concatenate([r.legs_m for r in results])
         capped = np.concatenate([r.capped for r in results])
         k = first.shape[1]
-        times = []
-        for e in range(k):
-            reached = np.isfinite(first[:, e]) & (legs > 0)
-            times.append(
-                float(np.mean(first[reached, e] / legs[reached])) if reached.any() else math.nan
-            )
         return cls(
             mean_positioning_error_m=float(final.mean()),
             median_positioning_error_m=float(np.median(final)),
             # closer than epsilon at some substep <=> a first time within it exists
             reach_probability=tuple(float(np.mean(np.isfinite(first[:, e]))) for e in range(k)),
-            time_to_target_steps_per_m=tuple(times),
+            time_to_target_steps_per_m=time_to_target(first, legs),
             capped_fraction=float(capped.mean()),
         )
+
+
+LEG_BANDS_M = ((0.1, 0.2), (0.4, 0.5))
+"""The leg lengths T is also reported for: short legs are where turning costs most."""
+
+
+def time_to_target(first_steps: FloatArray, legs_m: FloatArray) -> tuple[float, ...]:
+    """T(epsilon), Eq. 12, for each column of ``first_steps``: the mean over the targets reached
+    within epsilon of first time / leg length; NaN where none was reached."""
+    times = []
+    for e in range(first_steps.shape[1]):
+        reached = np.isfinite(first_steps[:, e]) & (legs_m > 0)
+        times.append(
+            float(np.mean(first_steps[reached, e] / legs_m[reached])) if reached.any() else math.nan
+        )
+    return tuple(times)
+
+
+def time_to_target_on_legs(
+    results: Sequence[TargetOutcomes], low_m: float, high_m: float
+) -> tuple[float, ...]:
+    """T(epsilon) over the targets whose leg is in [low_m, high_m)."""
+    first = np.concatenate([r.first_steps for r in results])
+    legs = np.concatenate([r.legs_m for r in results])
+    on = (legs >= low_m) & (legs < high_m)
+    return time_to_target(first[on], legs[on])
+
+
+ALPHA_SECTORS = 8
+"""Fig. 6's α axis cut into 45° sectors for the map-shape counts."""
+BEHIND_ALPHA_RAD = 2.9
+"""|α| from which a neuron encodes a target behind the robot (the paper's α = ±3 clusters)."""
+BEHIND_MIN_DISTANCE_M = 0.05
+
+
+@dataclass(frozen=True, slots=True)
+class MapShape:
+    """Where a trained map's neurons sit in Fig. 6's (α, d) plane, averaged over trials.
+
+    Attributes:
+        sector_edges_rad: the edges of the α sectors, from -π to π.
+        neurons_per_sector: the mean count of neurons w_i in each sector.
+        behind: the mean count of neurons with |α_i| >= 2.9 rad and d_i >= 0.05 m.
+        behind_with_mirror_images: the same, counting also the mirror images (π - α_i, d_i)
+            that ``reversal=mirror`` drives by (0 for the other settings).
+        max_distance_m: the largest d_i over the trials.
+    """
+
+    sector_edges_rad: tuple[float, ...]
+    neurons_per_sector: tuple[float, ...]
+    behind: float
+    behind_with_mirror_images: float
+    max_distance_m: float
+
+
+def mirror_images(model: EkmModel) -> FloatArray:
+    """``(n, 2)`` the points (π - α_i, d_i), wrapped to (-π, π], that ``reversal=mirror``
+    drives by: those of the neurons a target behind the robot is mirrored onto."""
+    if model.settings.reversal != "mirror":
+        return np.empty((0, 2))
+    w = model.sensory_weights
+    alpha = np.angle(np.exp(1j * (math.pi - w[:, 0])))
+    used = (np.abs(alpha) > math.pi / 2) & (w[:, 1] >= model.settings.mirror_min_distance_m)
+    return np.column_stack([alpha[used], w[used, 1]])
+
+
+def map_shape(models: Sequence[EkmModel]) -> MapShape:
+    """The neuron counts of :class:`MapShape` over ``models``."""
+    edges = np.linspace(-math.pi, math.pi, ALPHA_SECTORS + 1)
+    counts = np.zeros(ALPHA_SECTORS)
+    behind = behind_mirrored = 0.0
+    for m in models:
+        w = m.sensory_weights
+        counts += np.histogram(w[:, 0], bins=edges)[0]
+        at_back = (np.abs(w[:, 0]) >= BEHIND_ALPHA_RAD) & (w[:, 1] >= BEHIND_MIN_DISTANCE_M)
+        behind += float(at_back.sum())
+        images = mirror_images(m)
+        behind_mirrored += float(at_back.sum()) + float(
+            np.sum(
+                (np.abs(images[:, 0]) >= BEHIND_ALPHA_RAD)
+                & (images[:, 1] >= BEHIND_MIN_DISTANCE_M)
+            )
+        )
+    n = max(len(models), 1)
+    return MapShape(
+        sector_edges_rad=tuple(float(e) for e in edges),
+        neurons_per_sector=tuple(float(c) / n for c in counts),
+        behind=behind / n,
+        behind_with_mirror_images=behind_mirrored / n,
+        max_distance_m=max(float(m.sensory_weights[:, 1].max()) for m in models),
+    )
+
+
+ReachingLegs = tuple[float, ...]
+"""T(epsilon) [steps/m] over the targets of one band of leg lengths, by epsilon."""
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -99,6 +188,9 @@ class Evaluation:
     oracle_forward: ReachingMetrics
     max_distance_m: list[float]
     mean_leg_m: float
+    by_leg: dict[tuple[float, float], tuple[ReachingLegs, ReachingLegs]]
+    """T(epsilon) of the map and of the oracle on each of :data:`LEG_BANDS_M`."""
+    shape: MapShape
 
 
 def evaluation_of(
@@ -116,4 +208,9 @@ def evaluation_of(
         oracle_forward=ReachingMetrics.of([r[2] for r in results]),
         max_distance_m=[float(m.sensory_weights[:, 1].max()) for m in models],
         mean_leg_m=float(np.mean(np.concatenate([r.legs_m for r in ekm]))),
+        by_leg={
+            band: (time_to_target_on_legs(ekm, *band), time_to_target_on_legs(oracle, *band))
+            for band in LEG_BANDS_M
+        },
+        shape=map_shape(models),
     )

@@ -101,11 +101,16 @@ class TrainingMetrics(Document):
         max_sensory_distance_m, mean_max_sensory_distance_m: the largest d_i (Fig. 6).
         oracle, oracle_forward_only: the oracles' figures on the same targets.
         per_trial: each trial's figures.
+        time_to_target_by_leg: T(epsilon) of the map (``ekm``) and the oracle (``oracle``) over
+            the targets whose leg is in a band, keyed ``"0.1-0.2"`` [m] (schema 2; empty in 1).
+        map_shape: where the neurons sit: ``sector_edges_rad``, ``neurons_per_sector``,
+            ``behind`` (|α_i| >= 2.9 rad, d_i >= 0.05 m), ``behind_with_mirror_images``,
+            ``max_distance_m``, means over the trials (schema 2; empty in 1).
         timing: ``train_wall_s``, ``trial_train_s``, ``trial_test_s`` (training only).
     """
 
     SCHEMA: ClassVar[str] = "hybridnav.metrics"
-    VERSION: ClassVar[int] = 1
+    VERSION: ClassVar[int] = 2
 
     provenance: Provenance
     model: str
@@ -125,6 +130,10 @@ class TrainingMetrics(Document):
     oracle_forward_only: ReachingFigures
     per_trial: list[TrialFigures]
     timing: dict[str, Any] = field(default_factory=dict)
+    time_to_target_by_leg: dict[str, dict[str, dict[str, float | None]]] = field(
+        default_factory=dict
+    )
+    map_shape: dict[str, Any] = field(default_factory=dict)
 
     @property
     def E_mm(self) -> float:
@@ -173,6 +182,8 @@ class TrainingMetrics(Document):
             "oracle": self.oracle.to_dict(),
             "oracle_forward_only": self.oracle_forward_only.to_dict(),
             "per_trial": [t.to_dict() for t in self.per_trial],
+            "time_to_target_by_leg": self.time_to_target_by_leg,
+            "map_shape": self.map_shape,
             "timing": self.timing,
         }
 
@@ -212,4 +223,14 @@ class TrainingMetrics(Document):
             oracle_forward_only=ReachingFigures.read_fields(f.nested("oracle_forward_only")),
             per_trial=per_trial,
             timing=f.mapping("timing"),
+            time_to_target_by_leg=_by_leg(f) if "time_to_target_by_leg" in f.doc else {},
+            map_shape=f.mapping("map_shape") if "map_shape" in f.doc else {},
         )
+
+
+def _by_leg(f: Fields) -> dict[str, dict[str, dict[str, float | None]]]:
+    legs = f.nested("time_to_target_by_leg")
+    return {
+        band: {who: legs.nested(band).by_epsilon(who) for who in ("ekm", "oracle")}
+        for band in legs.doc
+    }
