@@ -12,6 +12,8 @@ from hybridnav.trials.protocol import ProtocolSettings
 from hybridnav.workers import parallel_map
 from hybridnav.world.files import load_world, resolve_world
 
+SEED = int(__import__("os").environ.get("SEED", "0"))
+
 def main():
     name = sys.argv[1]
     ekm = json.loads(sys.argv[2]) if len(sys.argv) > 2 else {}
@@ -23,11 +25,11 @@ def main():
     arena = Arena.of(RobotSpec(), load_world(resolve_world("open_field")), 8, "slide", 1024, 128)
     t0 = time.perf_counter()
     testbed = CompiledKinematic(arena)
-    jobs = [TrialJob(testbed, settings, rules, 0, r) for r in range(rules.n_trials)]
+    jobs = [TrialJob(testbed, settings, rules, SEED, r) for r in range(rules.n_trials)]
     with contextlib.redirect_stdout(io.StringIO()):
         outcomes = run_trials(jobs, rules.n_workers())
         models = [o.model for o in outcomes]
-        done = parallel_map(_evaluate_trial, [(testbed, m, rules, 0, r) for r, m in enumerate(models)], rules.n_workers())
+        done = parallel_map(_evaluate_trial, [(testbed, m, rules, SEED, r) for r, m in enumerate(models)], rules.n_workers())
     eps = rules.epsilons_m; k5, k25 = eps.index(0.005), eps.index(0.025)
     def metr(rs):
         return ReachingMetrics.of(rs)

@@ -26,4 +26,5 @@ exploration_initial_mps: 0.0        # training-time command noise [m/s], anneale
 exploration_final_mps: 0.0
 reversal: mirror                    # a target behind: the mirror of the move in front, negated; paper: none
 mirror_min_distance_m: 0.02         # ... for targets behind at least this far; closer ones are left to the map
+mirror_learning_after_updates: 20000   # moves behind learned as mirror images from this update on (from 0: some trials collapse)
 max_wheel_speed_mps: ${robot.max_wheel_speed_mps}   # c*

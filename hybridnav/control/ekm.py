@@ -84,6 +84,11 @@ class EkmSettings:
             map to learn what it can on its own, which in our trials is driving forward only.
         mirror_min_distance_m: the mirror serves targets behind at least this far away;
             closer ones are left to the map (switching ends there makes the robot dither).
+        mirror_learning_after_updates: moves that end behind are learned as their mirror
+            images from this update on; before, as they are.  Mirrored from the first
+            update, 2 of 15 paper-scale trials collapsed into a map that could not reach
+            (E 340 mm); mirroring the commands only from then on too left 4-20 % of the
+            test targets capped.
         max_wheel_speed_mps: c* of Eq. 5.
     """
 
@@ -109,6 +114,7 @@ class EkmSettings:
     exploration_final_mps: float = 0.0
     reversal: str = "mirror"
     mirror_min_distance_m: float = 0.02
+    mirror_learning_after_updates: int = 20_000
     max_wheel_speed_mps: float = 0.16
 
     def __post_init__(self) -> None:
@@ -131,6 +137,12 @@ class EkmSettings:
         for name in ("rows", "cols"):
             check_number(f"{where}.{name}", getattr(self, name), ge=2, integer=True)
         check_number(f"{where}.anneal_steps", self.anneal_steps, ge=0, integer=True)
+        check_number(
+            f"{where}.mirror_learning_after_updates",
+            self.mirror_learning_after_updates,
+            ge=0,
+            integer=True,
+        )
         for name in ("gamma_alpha", "gamma_d", "sigma_initial", "sigma_final"):
             check_number(f"{where}.{name}", getattr(self, name), gt=0)
         for name in ("eta_initial", "eta_final"):
@@ -175,6 +187,7 @@ class EkmSettings:
         p[ep.E_EXPLORE_FINAL] = self.exploration_final_mps
         p[ep.E_REVERSAL] = ep.REVERSALS[self.reversal]
         p[ep.E_MIRROR_MIN_D] = self.mirror_min_distance_m
+        p[ep.E_MIRROR_AFTER] = self.mirror_learning_after_updates
         return p
 
     def as_dict(self) -> dict[str, Any]:

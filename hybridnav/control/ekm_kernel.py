@@ -38,6 +38,7 @@ from hybridnav.control.ekm_params import (
     E_GAMMA_D,
     E_MAPPING,
     E_MATRIX_STEP,
+    E_MIRROR_AFTER,
     E_MIRROR_MIN_D,
     E_REVERSAL,
     E_SCHEDULE,
@@ -143,12 +144,17 @@ def ekm_learn(
     and Eq. 6 over its Gaussian neighbourhood, with eta and the width from their schedules.
     Returns the winner.
 
-    With ``reversal: mirror`` a move that ended behind the robot (|alpha| > pi/2), however
-    short, is learned as its mirror image, (pi - alpha, d) with -c: the map keeps the front
-    half.  (Mirroring only the moves the command mirror serves, d >= mirror_min_distance_m,
-    passed the CI-sized test but gave E 2.0 mm and 4 % capped at paper scale.)
+    With ``reversal: mirror``, from update ``mirror_learning_after_updates`` on, a move that
+    ended behind the robot (|alpha| > pi/2), however short, is learned as its mirror image,
+    (pi - alpha, d) with -c: the map keeps the front half.  (Mirroring only the moves the
+    command mirror serves, d >= mirror_min_distance_m, passed the CI-sized test but gave
+    E 2.0 mm and 4 % capped at paper scale.)
     """
-    if int(params[E_REVERSAL]) == REVERSAL_MIRROR and abs(v_alpha_rad) > 0.5 * math.pi:
+    if (
+        int(params[E_REVERSAL]) == REVERSAL_MIRROR
+        and step >= params[E_MIRROR_AFTER]
+        and abs(v_alpha_rad) > 0.5 * math.pi
+    ):
         v_alpha_rad, c_left, c_right = mirrored(v_alpha_rad), -c_left, -c_right
     k = nearest_neuron(
         v_alpha_rad, v_d_m, weights, params[E_GAMMA_ALPHA], params[E_GAMMA_D], params[E_BAND]

@@ -29,5 +29,6 @@ REVERSALS = {"none": REVERSAL_NONE, "mirror": REVERSAL_MIRROR}
     E_EXPLORE_FINAL,
     E_REVERSAL,
     E_MIRROR_MIN_D,
-) = range(19)
-N_PARAMS = 19
+    E_MIRROR_AFTER,
+) = range(20)
+N_PARAMS = 20

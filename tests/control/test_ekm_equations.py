@@ -849,7 +849,9 @@ def test_a_target_behind_gets_the_mirror_of_the_command_in_front(
         assert ekm_command(alpha, 0.01, *args, mirror.packed) == ekm_command(
             alpha, 0.01, *args, plain.packed
         )
-    assert ekm_command(0.4, 0.1, *args, mirror.packed) == ekm_command(0.4, 0.1, *args, plain.packed)
+    assert ekm_command(0.4, 0.1, *args, mirror.packed) == ekm_command(
+        0.4, 0.1, *args, plain.packed
+    )
 
 
 @pytest.mark.parametrize("command", [(0.1, 0.12), (0.16, -0.05), (-0.03, 0.14)])

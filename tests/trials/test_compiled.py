@@ -119,17 +119,29 @@ def _targets(protocol: ProtocolSettings) -> np.ndarray:
     )
 
 
-def test_ci_sized_training_learns_to_reach(open_field) -> None:
-    """A few thousand steps from a random map: >= 80 % of 20 test targets within 25 mm."""
+@pytest.mark.parametrize(
+    ("reversal", "train_steps", "anneal_steps"),
+    [
+        ("none", 3000, EkmSettings().anneal_steps),
+        # the mirror needs a map that has self-organised first: at 3000-6000 steps it left
+        # most of 12 short trainings unable to reach (E 150-400 mm), at 20,000 one in four
+        ("mirror", 20000, 16000),
+    ],
+)
+def test_ci_sized_training_learns_to_reach(
+    open_field, reversal: str, train_steps: int, anneal_steps: int
+) -> None:
+    """A short training from a random map: >= 80 % of 20 test targets within 25 mm."""
     protocol = ProtocolSettings(
-        n_trials=1, train_steps=3000, test_interval_steps=3000, test_targets=20
+        n_trials=1, train_steps=train_steps, test_interval_steps=train_steps, test_targets=20
     )
+    settings = EkmSettings(reversal=reversal, anneal_steps=anneal_steps)
     outcome = run_trial(
-        TrialJob(CompiledKinematic(_arena(open_field)), EkmSettings(), protocol, seed=0, trial=0)
+        TrialJob(CompiledKinematic(_arena(open_field)), settings, protocol, seed=0, trial=0)
     )
     untrained, trained = outcome.curve[0], outcome.curve[-1]
     k = protocol.epsilons_m.index(0.025)
-    assert outcome.curve_steps == [0, 3000]
+    assert outcome.curve_steps == [0, train_steps]
     assert trained.reach_probability[k] >= 0.8
     assert trained.mean_positioning_error_m < untrained.mean_positioning_error_m
 
