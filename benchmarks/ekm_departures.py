@@ -30,6 +30,7 @@ from hybridnav.world.files import load_world, resolve_world
 
 DIRECT = {
     "mapping": "direct",
+    "reversal": "none",
     "direction_band_rad": 0.3,
     "exploration_initial_mps": 0.03,
     "exploration_final_mps": 0.03,
@@ -44,6 +45,8 @@ PAPER_LITERAL = {
 # (name, EKM settings changed, protocol settings changed)
 VARIANTS: list[tuple[str, dict[str, Any], dict[str, Any]]] = [
     ("indirect: defaults", {}, {}),
+    ("indirect: reversal = none (learned only, as the paper)", {"reversal": "none"}, {}),
+    ("indirect: mirror learning from the first update", {"mirror_learning_after_updates": 0}, {}),
     ("indirect: paper-literal EKM and 5 mm stop radius", PAPER_LITERAL, {"stop_rule": "radius", "stop_radius_m": 0.005}),
     ("indirect: Eq. 5 fallback = paper (M_k w_k)", {"fallback": "paper"}, {}),
     ("indirect: Eq. 5 fallback = scale", {"fallback": "scale"}, {}),
@@ -65,16 +68,19 @@ VARIANTS: list[tuple[str, dict[str, Any], dict[str, Any]]] = [
 ]  # fmt: skip
 
 
-def measure(name: str, ekm: dict[str, Any], protocol: dict[str, Any], steps: int) -> dict[str, Any]:
+def measure(
+    name: str, ekm: dict[str, Any], protocol: dict[str, Any], steps: int, seed: int = 0
+) -> dict[str, Any]:
     settings = replace(EkmSettings(), **ekm)
     rules = replace(ProtocolSettings(train_steps=steps), **protocol)
     arena = Arena.of(RobotSpec(), load_world(resolve_world("open_field")), 8, "slide", 1024, 128)
     start = time.perf_counter()
     testbed = CompiledKinematic(arena)
-    jobs = [TrialJob(testbed, settings, rules, 0, r) for r in range(rules.n_trials)]
+    jobs = [TrialJob(testbed, settings, rules, seed, r) for r in range(rules.n_trials)]
     with contextlib.redirect_stdout(io.StringIO()):
         outcomes = run_trials(jobs, rules.n_workers())
-    ev = evaluate([o.model for o in outcomes], testbed, rules, 0)
+    ev = evaluate([o.model for o in outcomes], testbed, rules, seed)
+    (short, short_oracle), (long, long_oracle) = ev.by_leg.values()
     eps = rules.epsilons_m
     k5, k25 = eps.index(0.005), eps.index(0.025)
     m, o = ev.pooled, ev.oracle
@@ -84,6 +90,7 @@ def measure(name: str, ekm: dict[str, Any], protocol: dict[str, Any], steps: int
 
     return {
         "variant": name,
+        "seed": seed,
         "E_mm": clean(1000 * m.mean_positioning_error_m),
         "median_E_mm": clean(1000 * m.median_positioning_error_m),
         "P_5mm": clean(m.reach_probability[k5]),
@@ -92,6 +99,13 @@ def measure(name: str, ekm: dict[str, Any], protocol: dict[str, Any], steps: int
         "T_25mm_ratio_to_oracle": clean(m.time_to_target_steps_per_m[k25] / o.time_to_target_steps_per_m[k25]),
         "capped": clean(m.capped_fraction),
         "max_d_m": clean(max(ev.max_distance_m)),
+        "T_25mm_legs_0.1_0.2": clean(short[k25]),
+        "oracle_T_25mm_legs_0.1_0.2": clean(short_oracle[k25]),
+        "T_25mm_legs_0.4_0.5": clean(long[k25]),
+        "oracle_T_25mm_legs_0.4_0.5": clean(long_oracle[k25]),
+        "neurons_behind": ev.shape.behind,
+        "neurons_behind_with_mirror_images": ev.shape.behind_with_mirror_images,
+        "per_trial_E_mm": [round(1000 * t.mean_positioning_error_m, 2) for t in ev.per_trial],
         "wall_s": round(time.perf_counter() - start, 1),
     }  # fmt: skip
 
@@ -100,14 +114,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=100_000)
     parser.add_argument("--only", nargs="*", default=None, help="variants whose name contains any")
+    parser.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1, a row each (N > 1)")
     args = parse_args(parser)
     rows = []
     for name, ekm, protocol in VARIANTS:
         if args.only and not any(o in name for o in args.only):
             continue
-        row = measure(name, ekm, protocol, args.steps)
-        rows.append(row)
-        REPORT.row({"name": f"departure.{name}", "value": row["E_mm"], "unit": "mm", **row})
+        for seed in range(args.seeds):
+            row = measure(name, ekm, protocol, args.steps, seed)
+            if args.seeds > 1:
+                row["variant"] = f"{name} (seed {seed})"
+            rows.append(row)
+            REPORT.row(
+                {"name": f"departure.{row['variant']}", "value": row["E_mm"], "unit": "mm", **row}
+            )
     print(
         "\n| variant | E [mm] | median E | P(5 mm) | P(25 mm) | T(25 mm) [steps/m] | ÷ oracle | capped | max d_i [m] |"
     )

@@ -433,6 +433,9 @@ DEPARTURE_COLUMNS = (
     ("T_25mm_steps_per_m", "T(25 mm) [steps/m]"),
     ("T_25mm_ratio_to_oracle", "÷ oracle"),
     ("capped", "capped"),
+    ("T_25mm_legs_0.1_0.2", "T(25 mm), legs 0.1-0.2 m"),
+    ("T_25mm_legs_0.4_0.5", "legs 0.4-0.5 m"),
+    ("neurons_behind", "neurons behind"),
     ("max_d_m", "max d_i [m]"),
 )
 

@@ -26,7 +26,7 @@ from hybridnav.app.config import seed_generators
 from hybridnav.errors import HybridNavError, check_number
 from hybridnav.io.metrics import RobustnessDoc, RobustnessRow
 from hybridnav.progress import counter, progress_display
-from hybridnav.runtime.metrics import run_metrics
+from hybridnav.runtime.metrics import reversing_figures, run_metrics
 from hybridnav.workers import parallel_map
 from hybridnav.world.geometry import clearance, solid_geometry
 from hybridnav.world.model import CircularPath, World
@@ -142,11 +142,14 @@ def run_one(job: RobustnessJob) -> dict[str, Any]:
     metrics = run_metrics(
         result, world, exp.robot.radius_m, ev.t_ms, ev.pose[:, :2], contact=ev.contact
     )
+    reversing_s, contacts_reversing = reversing_figures(ev.t_ms, ev.c, ev.contact)
     return {
         "scenario": job.scenario,
         "variant": job.variant,
         "seed": job.seed,
         **metrics.as_dict(),
+        "reversing_s": reversing_s,
+        "contacts_reversing": contacts_reversing,
         "wall_s": wall_s,
         "realtime_factor": result.duration_ms / 1000.0 / max(wall_s, 1e-9),
     }

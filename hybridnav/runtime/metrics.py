@@ -13,6 +13,7 @@ from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from hybridnav.runtime.rules import REACHED, AppliedChange, solids_differ
 from hybridnav.runtime.scheduler import RunResult
@@ -123,10 +124,16 @@ def contact_surfaces(
 ) -> tuple[str, ...]:
     """What each contact (a run of events flagged ``contact``) was with: the surface nearest
     the robot at the first event of it, in the world as it was then."""
-    flags = np.asarray(contact, dtype=bool)
-    onsets = np.flatnonzero(flags & ~np.concatenate(([False], flags[:-1])))
     xy_m = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
-    return tuple(_nearest_surface(world, int(t_ms[k]), xy_m[k : k + 1]) for k in onsets)
+    return tuple(
+        _nearest_surface(world, int(t_ms[k]), xy_m[k : k + 1]) for k in contact_onsets(contact)
+    )
+
+
+def contact_onsets(contact: FloatArray) -> npt.NDArray[np.intp]:
+    """The events at which a contact (a run of events flagged ``contact``) began."""
+    flags = np.asarray(contact, dtype=bool)
+    return np.flatnonzero(flags & ~np.concatenate(([False], flags[:-1])))
 
 
 def body_clearance_m(
@@ -166,6 +173,16 @@ def shortest_reference_m(world: World, radius_m: float, final: bool = False) -> 
     at = world.at(np.iinfo(np.int64).max if final else 0)
     at = replace(at, moving_obstacles=())
     return float(shortest_path_length_m(at, world.start.xy_m, world.goal_m, radius_m))
+
+
+def reversing_figures(t_ms: FloatArray, c: FloatArray, contact: FloatArray) -> tuple[float, int]:
+    """How long a run was commanded backwards (the fused c's mean wheel speed below zero),
+    in seconds, and how many of its contacts began then: only two IR sensors look back."""
+    if len(t_ms) == 0:
+        return 0.0, 0
+    backwards = c.mean(axis=1) < 0.0
+    dt_s = np.diff(np.asarray(t_ms, dtype=np.float64), append=float(t_ms[-1])) / 1000.0
+    return float(dt_s[backwards].sum()), int(backwards[contact_onsets(contact)].sum())
 
 
 def run_metrics(

@@ -42,3 +42,14 @@ def test_a_closed_doorway_is_named_once_it_is_closed() -> None:
     before, after = change.t_ms - 128, change.t_ms + 128
     touched = contact_surfaces(world, np.array([before, after]), xy, np.array([False, True]))
     assert touched == (f"the closed doorway {door.name!r}",)
+
+
+def test_reversing_figures_count_the_time_and_the_contacts_begun_backwards() -> None:
+    from hybridnav.runtime.metrics import reversing_figures
+
+    t_ms = np.array([0, 128, 256, 384, 512])
+    c = np.array([[0.1, 0.1], [-0.1, -0.05], [-0.1, -0.1], [0.1, 0.0], [0.1, 0.1]])
+    contact = np.array([0, 1, 1, 1, 0], dtype=float)  # one contact, begun while reversing
+    assert reversing_figures(t_ms, c, contact) == (0.256, 1)
+    forward_contact = np.array([0, 0, 0, 1, 1], dtype=float)
+    assert reversing_figures(t_ms, c, forward_contact) == (0.256, 0)
