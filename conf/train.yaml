@@ -9,3 +9,8 @@ init_model: null            # continue training this ekm.h5 or named model (its 
 model_trial: null           # which trial of init_model; null: the one with the lowest final E
 name: null                  # also keep the model as paths.models_dir/NAME, then use model=NAME
 resume: null                # a train run folder: continue its killed trials from their checkpoints
+
+# the §3.1 protocol drives the map in open space, where reversing toward a target behind is
+# fastest however far it is; a navigation run (conf/reacher/ekm.yaml) reverses only near ones
+reacher:
+  mirror_max_distance_m: null

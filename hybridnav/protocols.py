@@ -60,6 +60,16 @@ class ObstacleAvoider(Protocol):
 
 
 @runtime_checkable
+class ReversingAvoider(Protocol):
+    """An avoider with a second response for when target reaching drives the robot backwards:
+    the runtime asks it instead of :meth:`ObstacleAvoider.command` while c_p reverses."""
+
+    def command_reversing(self, u_o: FloatArray) -> WheelSpeeds:
+        """c_o for the ``(n_ir,)`` IR readings u_o, the robot being driven backwards."""
+        ...
+
+
+@runtime_checkable
 class Fusion(Protocol):
     """Command fusion of c_p and c_o into the motor command c (§2.5, Eq. 10)."""
 

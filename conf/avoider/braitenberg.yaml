@@ -9,4 +9,5 @@ excitation_mps: 0.15       # front sensor -> own side's motor: small positive we
 rear_mps: 0.05             # rear sensors -> both motors: small positive weight
 threshold: 0.4             # readings below 40 % of full scale are ignored: a 3 cm effective range
 forward_bias_mps: 0.0      # Webots' example adds one; it would keep the robot from stopping at the goal
+when_reversing: rear_vehicle   # while c_p drives backwards: the same vehicle facing back; paper: same
 matrix: null               # a full Z [[left x n_ir], [right x n_ir]] in m/s per unit reading

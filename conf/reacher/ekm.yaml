@@ -26,5 +26,7 @@ exploration_initial_mps: 0.0        # training-time command noise [m/s], anneale
 exploration_final_mps: 0.0
 reversal: mirror                    # a target behind: the mirror of the move in front, negated; paper: none
 mirror_min_distance_m: 0.02         # ... for targets behind at least this far; closer ones are left to the map
+mirror_max_distance_m: 0.1          # ... and at most this far in navigation, which turns to drive forward beyond
+                                    #     (two IR sensors look back); train.yaml: null (open space, reverse all the way)
 mirror_learning_after_updates: 20000   # moves behind learned as mirror images from this update on (from 0: some trials collapse)
 max_wheel_speed_mps: ${robot.max_wheel_speed_mps}   # c*

@@ -7,7 +7,7 @@ the reacher that runs it is built by :func:`build_reacher`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -45,8 +45,9 @@ def build_slot(cfg: DictConfig, slot: str) -> Any:
 def build_reacher(cfg: DictConfig) -> Any:
     """The target reacher: the trained map ``model=`` names, else the ``reacher`` plugin.
 
-    A model runs with its own settings, through the reacher plugin's ``from_model``; a reacher
-    that takes no trained map refuses one.
+    A model runs with its own settings, through the reacher plugin's ``from_model``, but for
+    the ones the plugin drives any map with (its ``command_settings``), which come from the
+    ``reacher`` config; a reacher that takes no trained map refuses one.
     """
     params = node(cfg, "reacher")
     check_model_trial(cfg, "model")
@@ -58,7 +59,13 @@ def build_reacher(cfg: DictConfig) -> Any:
             f"model: reacher={params.get('name')} runs no trained map; choose reacher=ekm "
             "to run it, or leave model= out"
         )
-    return factory.from_model(model_file(cfg).trial_model(cfg.get("model_trial")))
+    model = model_file(cfg).trial_model(cfg.get("model_trial"))
+    return factory.from_model(model.driven_with(command_settings(factory, params)))
+
+
+def command_settings(factory: Any, params: Any) -> dict[str, Any]:
+    """The reacher config's values of the settings ``factory`` drives a trained map with."""
+    return {k: params[k] for k in getattr(factory, "command_settings", ()) if k in params}
 
 
 def check_model_trial(cfg: DictConfig, key: str) -> None:
@@ -82,7 +89,12 @@ def as_run(cfg: DictConfig, key: str = "model") -> DictConfig:
     trial = models.trial_index(cfg.get("model_trial"))
     record = cfg.copy()
     with open_dict(record):
-        record.reacher = {"name": str(cfg.reacher.name), **models.settings.as_dict()}
+        params = node(cfg, "reacher")
+        driven = command_settings(reachers.factory(str(params.get("name"))), params)
+        record.reacher = {
+            "name": str(cfg.reacher.name),
+            **replace(models.settings, **driven).as_dict(),
+        }
         record[key] = str(models.path)
         record.model_trial = trial
     return record

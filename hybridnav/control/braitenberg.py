@@ -5,6 +5,11 @@ one side links to the motor on the *opposite* side with a large negative weight 
 side's motor with a small positive one, so an obstacle front-left drives the right wheel
 backward and turns the robot right; rear sensors link to both motors with small positive
 weights.  A full ``2 x n_ir`` matrix can be given instead.
+
+That vehicle looks forward; a robot driven backwards (the EKM's ``reversal: mirror``) meets
+obstacles with its rear, and the forward Z then turns the rear *into* an obstacle beside it.
+``when_reversing: rear_vehicle`` answers with the same vehicle facing backwards instead
+(:func:`reversed_layout_matrix`), so the two rear sensors brake and steer as the front ones do.
 """
 
 from __future__ import annotations
@@ -59,6 +64,29 @@ def layout_matrix(
     return z
 
 
+def reversed_layout_matrix(
+    headings_deg: Sequence[float],
+    positions_m: Sequence[Sequence[float]],
+    inhibition_mps: float,
+    excitation_mps: float,
+    rear_mps: float,
+) -> FloatArray:
+    """Z ``(2, n_ir)`` of the same Type-3C vehicle facing backwards.
+
+    Seen from the rear the sensors look 180 deg further round and sit mirrored front to back
+    and left to right, and the virtual vehicle's left wheel is the real right one, turning
+    the other way: an obstacle behind on the left drives the real right wheel forward and
+    swings the rear away from it.
+    """
+    turned = [((h + 360.0) % 360.0) - 180.0 for h in headings_deg]
+    mirrored = [(-p[0], -p[1]) for p in positions_m]
+    z = layout_matrix(turned, mirrored, inhibition_mps, excitation_mps, rear_mps)
+    return -z[::-1].copy()
+
+
+WHEN_REVERSING = ("same", "rear_vehicle")
+
+
 def avoidance_command(
     z: FloatArray, readings: Sequence[float], scale: float, offset: float, forward_bias_mps: float
 ) -> WheelSpeeds:
@@ -93,8 +121,10 @@ class BraitenbergAvoider:
         threshold: fraction of full scale below which a reading is ignored (sets the
             effective range).
         forward_bias_mps: added to both wheels; 0 (the paper) lets the robot stop at the goal.
+        when_reversing: ``rear_vehicle`` answers with the vehicle facing backwards while
+            target reaching reverses; ``same`` (the paper) keeps Z.
         matrix: a full Z ``[[left...], [right...]]`` (one column per sensor) in place of the
-            layout-built one.
+            layout-built one (then ``when_reversing`` must be ``same``).
     """
 
     def __init__(
@@ -107,6 +137,7 @@ class BraitenbergAvoider:
         rear_mps: float = 0.05,
         threshold: float = 0.4,
         forward_bias_mps: float = 0.0,
+        when_reversing: str = "rear_vehicle",
         matrix: Sequence[Sequence[float]] | None = None,
     ) -> None:
         n_ir = len(sensor_headings_deg)
@@ -123,10 +154,14 @@ class BraitenbergAvoider:
             ("rear_mps", rear_mps),
         ):
             check_number(f"avoider.{name}", value, ge=0)
-        if matrix is None:
-            self.control_matrix = layout_matrix(
-                sensor_headings_deg, sensor_positions_m, inhibition_mps, excitation_mps, rear_mps
+        if when_reversing not in WHEN_REVERSING:
+            raise HybridNavError(
+                f"avoider.when_reversing: must be one of {', '.join(WHEN_REVERSING)}, "
+                f"got {when_reversing!r}"
             )
+        layout = (sensor_headings_deg, sensor_positions_m, inhibition_mps, excitation_mps, rear_mps)
+        if matrix is None:
+            self.control_matrix = layout_matrix(*layout)
         else:
             z = np.asarray(matrix, dtype=np.float64)
             if z.shape != (2, n_ir) or not np.all(np.isfinite(z)):
@@ -134,7 +169,17 @@ class BraitenbergAvoider:
                     f"avoider.matrix: must be 2 rows (left, right) of {n_ir} finite numbers, "
                     f"got shape {z.shape}"
                 )
+            if when_reversing != "same":
+                raise HybridNavError(
+                    "avoider.when_reversing: a given matrix has no rear-facing twin; "
+                    "set avoider.when_reversing=same"
+                )
             self.control_matrix = z
+        self.reversing_matrix = (
+            reversed_layout_matrix(*layout)
+            if when_reversing == "rear_vehicle"
+            else self.control_matrix
+        )
         self._scale = 1.0 / (self.max_reading * (1.0 - self.threshold))
         self._offset = self.threshold / (1.0 - self.threshold)
 
@@ -142,4 +187,10 @@ class BraitenbergAvoider:
         """c_o for the ``(n_ir,)`` raw IR readings."""
         return avoidance_command(
             self.control_matrix, u_o.tolist(), self._scale, self._offset, self.forward_bias_mps
+        )
+
+    def command_reversing(self, u_o: FloatArray) -> WheelSpeeds:
+        """c_o for the readings while target reaching drives the robot backwards."""
+        return avoidance_command(
+            self.reversing_matrix, u_o.tolist(), self._scale, self._offset, self.forward_bias_mps
         )

@@ -45,6 +45,11 @@ def compiled() -> ModuleType:
 _BEFORE_IT_EXISTED: dict[str, Any] = {"reversal": "none"}
 """Settings added after model files were first written, at the value those files ran with."""
 
+COMMAND_SETTINGS = ("mirror_max_distance_m",)
+"""Settings that shape only how a trained map is driven: a navigation run's ``reacher``
+config sets them for the map it runs, over the values the map was trained with."""
+
+
 
 @dataclass(frozen=True, slots=True)
 class EkmSettings:
@@ -84,6 +89,10 @@ class EkmSettings:
             map to learn what it can on its own, which in our trials is driving forward only.
         mirror_min_distance_m: the mirror serves targets behind at least this far away;
             closer ones are left to the map (switching ends there makes the robot dither).
+        mirror_max_distance_m: ... and at most this far (None: any distance); a target
+            behind and farther is left to the map, which turns to drive forward: a robot
+            that reverses all the way drives with two rear sensors for eyes.  It shapes only
+            how a map is driven, not what it learns (:data:`COMMAND_SETTINGS`).
         mirror_learning_after_updates: moves that end behind are learned as their mirror
             images from this update on; before, as they are.  Mirrored from the first
             update, 2 of 15 paper-scale trials collapsed into a map that could not reach
@@ -114,6 +123,7 @@ class EkmSettings:
     exploration_final_mps: float = 0.0
     reversal: str = "mirror"
     mirror_min_distance_m: float = 0.02
+    mirror_max_distance_m: float | None = None
     mirror_learning_after_updates: int = 20_000
     max_wheel_speed_mps: float = 0.16
 
@@ -159,6 +169,8 @@ class EkmSettings:
             check_number(f"{where}.{name}", getattr(self, name), gt=0)
         if self.direction_band_rad is not None:
             check_number(f"{where}.direction_band_rad", self.direction_band_rad, ge=0)
+        if self.mirror_max_distance_m is not None:
+            check_number(f"{where}.mirror_max_distance_m", self.mirror_max_distance_m, gt=0)
 
     @property
     def n_neurons(self) -> int:
@@ -187,6 +199,9 @@ class EkmSettings:
         p[ep.E_EXPLORE_FINAL] = self.exploration_final_mps
         p[ep.E_REVERSAL] = ep.REVERSALS[self.reversal]
         p[ep.E_MIRROR_MIN_D] = self.mirror_min_distance_m
+        p[ep.E_MIRROR_MAX_D] = (
+            math.inf if self.mirror_max_distance_m is None else self.mirror_max_distance_m
+        )
         p[ep.E_MIRROR_AFTER] = self.mirror_learning_after_updates
         return p
 
@@ -252,6 +267,13 @@ class EkmModel:
             direct_outputs=rng.uniform(-c_star, c_star, (n, 2)),
         )
 
+    def driven_with(self, command_settings: dict[str, Any]) -> EkmModel:
+        """The same map (its arrays shared) driven with other :data:`COMMAND_SETTINGS`."""
+        unknown = sorted(set(command_settings) - set(COMMAND_SETTINGS))
+        if unknown:
+            raise HybridNavError(f"reacher.{unknown[0]}: not a setting a trained map is driven with")
+        return replace(self, settings=replace(self.settings, **command_settings))
+
     def copy(self) -> EkmModel:
         """An independent copy of the arrays."""
         return replace(
@@ -306,6 +328,8 @@ class EKMReacher:
     """
 
     settings_type: ClassVar[type[EkmSettings]] = EkmSettings
+    command_settings: ClassVar[tuple[str, ...]] = COMMAND_SETTINGS
+    """The keys of its config that apply to a trained map too (:meth:`from_model`)."""
 
     def __init__(self, settings: EkmSettings | None = None, init_seed: int = 0) -> None:
         check_number("reacher.init_seed", init_seed, ge=0, integer=True)

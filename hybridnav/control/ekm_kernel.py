@@ -39,6 +39,7 @@ from hybridnav.control.ekm_params import (
     E_MAPPING,
     E_MATRIX_STEP,
     E_MIRROR_AFTER,
+    E_MIRROR_MAX_D,
     E_MIRROR_MIN_D,
     E_REVERSAL,
     E_SCHEDULE,
@@ -96,11 +97,12 @@ def nearest_neuron(alpha_rad, d_m, weights, gamma_alpha, gamma_d, band_rad):
 
 @njit(cache=True)
 def _through_mirror(alpha_rad, d_m, params):
-    """Whether ``reversal: mirror`` serves (alpha, d): behind the robot, and not too close."""
+    """Whether ``reversal: mirror`` serves (alpha, d): behind the robot, neither too close nor
+    too far."""
     return (
         int(params[E_REVERSAL]) == REVERSAL_MIRROR
         and abs(alpha_rad) > 0.5 * math.pi
-        and d_m >= params[E_MIRROR_MIN_D]
+        and params[E_MIRROR_MIN_D] <= d_m <= params[E_MIRROR_MAX_D]
     )
 
 

@@ -30,5 +30,6 @@ REVERSALS = {"none": REVERSAL_NONE, "mirror": REVERSAL_MIRROR}
     E_REVERSAL,
     E_MIRROR_MIN_D,
     E_MIRROR_AFTER,
-) = range(20)
-N_PARAMS = 20
+    E_MIRROR_MAX_D,
+) = range(21)
+N_PARAMS = 21

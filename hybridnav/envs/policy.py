@@ -17,6 +17,7 @@ import numpy.typing as npt
 from hybridnav.envs.navigation import NavigationEnv
 from hybridnav.errors import HybridNavError
 from hybridnav.protocols import Fusion, ObstacleAvoider, TargetReacher
+from hybridnav.runtime.rules import avoidance
 from hybridnav.signals import STOP, SensoryInput
 
 
@@ -47,6 +48,7 @@ class HybridPolicy:
     ) -> None:
         self.reacher = reacher
         self.avoider = avoider
+        self._avoid = avoidance(avoider)
         self.fusion = fusion
         self.n_ir = n_ir
         self.ir_max_reading = ir_max_reading
@@ -66,7 +68,7 @@ class HybridPolicy:
             u_p = SensoryInput(float(obs[self.n_ir]), float(obs[self.n_ir + 1]))
             self._c_p = self.reacher.command(u_p)
         self._steps += 1
-        c_o = self.avoider.command(obs[: self.n_ir] * self.ir_max_reading)
+        c_o = self._avoid(obs[: self.n_ir] * self.ir_max_reading, self._c_p)
         c = self.fusion.fuse(self._c_p, c_o).as_array()
         c_star = self.max_wheel_speed_mps
         return np.clip(c, -c_star, c_star).astype(np.float32)

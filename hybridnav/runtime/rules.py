@@ -14,15 +14,23 @@ copy, held to these rules bit for bit by the parity tests.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from hybridnav.errors import HybridNavError, check_number
-from hybridnav.protocols import Planner
+from hybridnav.protocols import ObstacleAvoider, Planner, ReversingAvoider
 from hybridnav.robot.sensing import sense_checkpoint
 from hybridnav.robot.spec import RobotSpec
-from hybridnav.signals import Checkpoints, FloatArray, Observation, Pose, SensoryInput
+from hybridnav.signals import (
+    Checkpoints,
+    FloatArray,
+    Observation,
+    Pose,
+    SensoryInput,
+    WheelSpeeds,
+)
 from hybridnav.world.geometry import obstacle_gap_m, polygon_gap_m
 from hybridnav.world.model import World, WorldChange
 
@@ -441,3 +449,18 @@ class RunRules:
 def _change_key(change: WorldChange) -> tuple[bool, str]:
     """What a change acts on: a doorway (close, open) or an obstacle (add, remove), by name."""
     return change.action in ("close", "open"), change.target
+
+
+def avoidance(avoider: ObstacleAvoider) -> Callable[[FloatArray, WheelSpeeds], WheelSpeeds]:
+    """c_o from the IR readings and the current c_p: the avoider's reversing response (a
+    :class:`~hybridnav.protocols.ReversingAvoider`) while c_p drives backwards, else its
+    own.  Resolved once per run: the event loop asks it every avoidance tick."""
+    forward = avoider.command
+    if not isinstance(avoider, ReversingAvoider):
+        return lambda u_o, c_p: forward(u_o)
+    backward = avoider.command_reversing
+
+    def command(u_o: FloatArray, c_p: WheelSpeeds) -> WheelSpeeds:
+        return backward(u_o) if c_p.left_mps + c_p.right_mps < 0.0 else forward(u_o)
+
+    return command

@@ -35,6 +35,7 @@ from hybridnav.runtime.rules import (
     Plan,
     RunRules,
     RuntimeSettings,
+    avoidance,
 )
 from hybridnav.signals import STOP, Observation, Pose, egocentric
 from hybridnav.world.model import World
@@ -142,7 +143,7 @@ class RuntimeRun:
     """One run of a :class:`Runtime`: its event queue, its modules' commands and its rules."""
 
     __slots__ = (
-        "_avoid_ms", "_fuse", "_keep", "_reach_ms", "c_o", "c_p", "last_reach_pose", "motor",
+        "_avoid", "_avoid_ms", "_fuse", "_keep", "_reach_ms", "c_o", "c_p", "last_reach_pose", "motor",
         "now_ms", "obs", "outcome", "queue", "recorder", "rules", "runtime",
     )  # fmt: skip
 
@@ -163,6 +164,7 @@ class RuntimeRun:
         self.c_p = self.c_o = self.motor = STOP
         # looked up once: the event loop runs these a few million times a simulated hour
         self._fuse = runtime.fusion.fuse
+        self._avoid = avoidance(runtime.avoider)
         self._avoid_ms = runtime.settings.avoid_period_ms
         self._reach_ms = runtime.settings.reach_period_ms
         self.last_reach_pose: Pose | None = None
@@ -233,7 +235,7 @@ class RuntimeRun:
     def _handle(self, kind: int, payload: object) -> None:
         rt, now_ms = self.runtime, self.now_ms
         if kind == EventKind.AVOID:
-            self.c_o = rt.avoider.command(self.obs.ir)
+            self.c_o = self._avoid(self.obs.ir, self.c_p)
             self.motor = self._fuse(self.c_p, self.c_o)
             self.queue.push(now_ms + self._avoid_ms, EventKind.AVOID)
         elif kind == EventKind.REACH:

@@ -79,7 +79,9 @@ def test_forward_bias_adds_to_both_wheels() -> None:
 
 def test_full_matrix_from_config() -> None:
     z = [[1.0] * 8, [-1.0] * 8]
-    c = BraitenbergAvoider(matrix=z, threshold=0.0).command(readings(ds0=1023.0))
+    c = BraitenbergAvoider(matrix=z, threshold=0.0, when_reversing="same").command(
+        readings(ds0=1023.0)
+    )
     assert c.left_mps == pytest.approx(1.0)
     assert c.right_mps == pytest.approx(-1.0)
 
@@ -96,3 +98,34 @@ def test_full_matrix_from_config() -> None:
 def test_bad_parameters_name_their_field(kwargs: dict, field: str) -> None:
     with pytest.raises(HybridNavError, match=field):
         BraitenbergAvoider(**kwargs)
+
+
+def test_reversing_the_rear_vehicle_brakes_and_swings_the_rear_away() -> None:
+    """Driven backwards (when_reversing: rear_vehicle) the rear sensors act as front ones:
+    an obstacle behind on the left (ds7) turns the robot left, swinging its rear right, and
+    pushes it forward; the forward Z's answer stays for driving forward."""
+    avoider = BraitenbergAvoider()
+    rear_left, rear_right = readings(ds7=900.0), readings(ds6=900.0)
+    for u, turn in ((rear_left, 1.0), (rear_right, -1.0)):
+        c = avoider.command_reversing(u)
+        assert (c.right_mps - c.left_mps) * turn > 0
+        assert c.left_mps + c.right_mps > 0
+        # forward, the same reading gives the small push of a rear sensor, no turn
+        assert turn_rate(avoider, u) == 0.0
+    # the rear-facing vehicle is the forward one seen from behind, wheels swapped and negated
+    straight_ahead = avoider.command(readings(ds2=900.0, ds3=900.0))
+    straight_behind = avoider.command_reversing(readings(ds6=900.0, ds7=900.0))
+    assert straight_behind.left_mps + straight_behind.right_mps > 0
+    assert straight_ahead.left_mps + straight_ahead.right_mps < 0
+
+
+def test_when_reversing_same_keeps_z_and_a_given_matrix_needs_it() -> None:
+    same = BraitenbergAvoider(when_reversing="same")
+    u = readings(ds1=700.0, ds7=900.0)
+    assert same.command_reversing(u) == same.command(u)
+    z = [[0.0] * 8, [0.0] * 8]
+    with pytest.raises(HybridNavError, match="when_reversing"):
+        BraitenbergAvoider(matrix=z)
+    BraitenbergAvoider(matrix=z, when_reversing="same")
+    with pytest.raises(HybridNavError, match="avoider.when_reversing: must be one of"):
+        BraitenbergAvoider(when_reversing="backwards")

@@ -852,6 +852,13 @@ def test_a_target_behind_gets_the_mirror_of_the_command_in_front(
     assert ekm_command(0.4, 0.1, *args, mirror.packed) == ekm_command(
         0.4, 0.1, *args, plain.packed
     )
+    # beyond mirror_max_distance_m the map itself serves a target behind (it turns)
+    near = replace(mirror, settings=EkmSettings(reversal="mirror", mirror_max_distance_m=0.05))
+    near.__post_init__()
+    assert ekm_command(2.5, 0.1, *args, near.packed) == ekm_command(2.5, 0.1, *args, plain.packed)
+    assert ekm_command(2.5, 0.04, *args, near.packed) == ekm_command(
+        2.5, 0.04, *args, mirror.packed
+    )
 
 
 @pytest.mark.parametrize("command", [(0.1, 0.12), (0.16, -0.05), (-0.03, 0.14)])
