@@ -440,10 +440,35 @@ DEPARTURE_COLUMNS = (
 )
 
 
-@renderer("departures", lambda a, o: [f"{BENCHMARKS}/ekm_departures.jsonl"])
+@renderer("nav-reversing", lambda a, o: [f"{BENCHMARKS}/nav_reversing.jsonl"])
+def nav_reversing(args: list[str], opts: dict[str, str]) -> str:
+    """``benchmarks/nav_reversing.py``: Figs. 7-9 over many seeds, reversing or not."""
+    rows, run = bench_rows("nav_reversing", opts)
+
+    def fmt(v: Any, spec: str) -> str:
+        return "—" if v is None else format(v, spec)
+
+    body = [
+        [
+            str(r["variant"]),
+            str(r["scenario"]),
+            str(r["world"]),
+            f"{100 * r['success_rate']:.0f} %",
+            fmt(r["value"], ".2f"),
+            fmt(r.get("contacts_reversing"), "d"),
+            fmt(r.get("mean_reversing_s"), ".1f") + " s",
+        ]
+        for r in rows
+    ]
+    header = ["variant", "scenario", "world", "reached", "contacts per run",
+              "contacts begun reversing", "reversing per run"]  # fmt: skip
+    return table(header, body) + "\n\n" + measured_line(run, "nav_reversing")
+
+
+@renderer("departures", lambda a, o: [f"{BENCHMARKS}/{o.get('file', 'ekm_departures')}.jsonl"])
 def departures(args: list[str], opts: dict[str, str]) -> str:
     """``benchmarks/ekm_departures.py``: the §3.1 figures with one setting changed per row."""
-    rows, run = bench_rows("ekm_departures", opts)
+    rows, run = bench_rows(opts.get("file", "ekm_departures"), opts)
 
     def cell(v: Any) -> str:
         return "—" if v is None else f"{v:g}"
@@ -833,7 +858,7 @@ INLINE = {"value", "conf-value", "attr", "labels"}
 """Renderers of one value: their blocks are always within a line."""
 
 OPTIONS = {"fmt", "scale", "div", "unit", "links", "shift", "from", "to", "lang", "match",
-           "extra", "cols", "label", "keys", "make", "doc"}  # fmt: skip
+           "extra", "cols", "label", "keys", "make", "doc", "file"}  # fmt: skip
 """The option names of a spec (``KEY=VALUE``); any other word is an argument."""
 
 

@@ -19,6 +19,7 @@ from typing import Any
 from hydra.core.config_search_path import ConfigSearchPath
 from hydra.plugins.search_path_plugin import SearchPathPlugin
 
+from hybridnav.control.ekm_params import COMMAND_SETTINGS
 from hybridnav.errors import HybridNavError, closest
 from hybridnav.plugins import conf_dirs
 from hybridnav.resources import data_dir
@@ -144,7 +145,10 @@ UNUSED: dict[str, dict[str, str]] = {
 }
 """Keys a verb composes but never reads, and why: an override of one is refused."""
 _PERIODS = ("runtime.reach_period_ms", "runtime.avoid_period_ms")
-_WITH_MODEL = "a trained map runs (and trains on) with the settings it was trained with"
+_WITH_MODEL = (
+    "a trained map runs (and trains on) with the settings it was trained with, but for "
+    "the ones hnav run drives any map with (" + ", ".join(COMMAND_SETTINGS) + ")"
+)
 
 
 @contextmanager
@@ -217,7 +221,12 @@ def refuse_unused(verb: str, args: Sequence[str]) -> None:
                 f"override {key}: not used by hnav {verb}: the §3.1 protocol takes the "
                 "module periods from runtime: and its own rules from protocol:"
             )
-        if model_key in keys and key.startswith("reacher.") and key != "reacher.name":
+        if (
+            model_key in keys
+            and key.startswith("reacher.")
+            and key != "reacher.name"
+            and not (verb == "run" and key.removeprefix("reacher.") in COMMAND_SETTINGS)
+        ):
             raise HybridNavError(f"override {key}: not used with {model_key}=: {_WITH_MODEL}")
 
 

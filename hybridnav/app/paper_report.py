@@ -43,6 +43,50 @@ def _contacts(n: int, surfaces: tuple[str, ...]) -> str:
     return f"{n} ({'; '.join(surfaces)})" if surfaces else str(n)
 
 
+def _against(value: float | None, oracle: float | None) -> str:
+    return f"{_fmt(value, 'steps/m')} ({'—' if oracle is None else f'{oracle:.2f}'})"
+
+
+def _behind_the_robot(reach: dict[str, Any]) -> list[str]:
+    """Beyond the paper: T by leg length, and how much of Fig. 6's circle each map covers."""
+    rows = []
+    for m in MAPPINGS:
+        r = reach[m]
+        if r.neurons_per_sector is None:  # a document from before they were kept
+            return []
+        rows.append(
+            [
+                m,
+                _against(r.T_25mm_short_legs, r.oracle_T_25mm_short_legs),
+                _against(r.T_25mm_long_legs, r.oracle_T_25mm_long_legs),
+                f"{r.neurons_behind:.1f}"
+                + (
+                    f" ({r.neurons_behind_with_mirror_images:.1f} with the mirror images)"
+                    if r.neurons_behind_with_mirror_images != r.neurons_behind
+                    else ""
+                ),
+                " ".join(f"{c:.0f}" for c in r.neurons_per_sector),
+            ]
+        )
+    return [
+        "T(25 mm) on short and long legs (the oracle's in brackets), and how many neurons "
+        "encode a target behind the robot (|α_i| ≥ 2.9 rad, d_i ≥ 0.05 m; the paper's "
+        "α = ±3 clusters), means over the trials:",
+        "",
+        *_table(
+            [
+                "mapping",
+                "T, legs 0.1-0.2 m",
+                "T, legs 0.4-0.5 m",
+                "neurons behind",
+                "neurons per 45° of α, from −π",
+            ],
+            rows,
+        ),
+        "",
+    ]
+
+
 def _scenario_rows(doc: Reproduction) -> list[list[str]]:
     rows = []
     for name, scenario in doc.scenarios.items():
@@ -149,6 +193,7 @@ def report_markdown(doc: Reproduction, written: Sequence[Path]) -> str:
             ],
         ),
         "",
+        *_behind_the_robot(reach),
         "![Fig. 4](fig4_positioning_error.png) ![Fig. 5](fig5_reaching.png)",
         "",
         "![Fig. 6](fig6_self_organisation.png)",

@@ -290,6 +290,7 @@ def reaching_summary(model_path: Path) -> ReachingSummary:
     stable = None
     if curve is not None and len(curve.steps) > 1:
         stable = stable_step(curve.steps, curve.mean_positioning_error_m)
+    legs = doc.time_to_target_by_leg
     return ReachingSummary(
         mapping=doc.mapping,
         model=str(model_path),
@@ -309,6 +310,13 @@ def reaching_summary(model_path: Path) -> ReachingSummary:
         capped_fraction=doc.pooled.capped_fraction,
         stable_step=stable,
         train_wall_s=doc.timing.get("train_wall_s"),
+        T_25mm_short_legs=legs.get("0.1-0.2", {}).get("ekm", {}).get("0.025"),
+        oracle_T_25mm_short_legs=legs.get("0.1-0.2", {}).get("oracle", {}).get("0.025"),
+        T_25mm_long_legs=legs.get("0.4-0.5", {}).get("ekm", {}).get("0.025"),
+        oracle_T_25mm_long_legs=legs.get("0.4-0.5", {}).get("oracle", {}).get("0.025"),
+        neurons_behind=doc.map_shape.get("behind"),
+        neurons_behind_with_mirror_images=doc.map_shape.get("behind_with_mirror_images"),
+        neurons_per_sector=doc.map_shape.get("neurons_per_sector"),
     )
 
 

@@ -184,6 +184,8 @@ def summarise(rows: Sequence[dict[str, Any]]) -> list[RobustnessRow]:
                 ),
                 mean_replans=float(np.mean([r["replans"] for r in group])),
                 outcomes=outcomes,
+                mean_reversing_s=float(np.mean([r["reversing_s"] for r in group])),
+                contacts_reversing=int(sum(r["contacts_reversing"] for r in group)),
             )
         )
     return table
@@ -200,6 +202,9 @@ def markdown_table(table: Sequence[RobustnessRow]) -> str:
         "| mean path ratio (max) | median min clearance | mean time to goal | replans |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
+    reversing = any(r.contacts_reversing is not None for r in table)
+    if reversing:
+        lines = [lines[0] + " reversing: time, contacts |", lines[1] + " --- |"]
     for r in table:
         others = ", ".join(f"{k} {v}" for k, v in r.outcomes.items() if k != "reached")
         lines.append(
@@ -209,6 +214,11 @@ def markdown_table(table: Sequence[RobustnessRow]) -> str:
             f"| {fmt(r.mean_path_ratio, '.2f')} ({fmt(r.max_path_ratio, '.2f')}) "
             f"| {r.median_min_clearance_mm:.1f} mm "
             f"| {fmt(r.mean_time_to_goal_s, '.1f')} s | {r.mean_replans:.1f} |"
+            + (
+                f" {fmt(r.mean_reversing_s, '.1f')} s, {fmt(r.contacts_reversing, 'd')} |"
+                if reversing
+                else ""
+            )
         )
     return "\n".join(lines) + "\n"
 

@@ -45,10 +45,7 @@ def compiled() -> ModuleType:
 _BEFORE_IT_EXISTED: dict[str, Any] = {"reversal": "none"}
 """Settings added after model files were first written, at the value those files ran with."""
 
-COMMAND_SETTINGS = ("mirror_max_distance_m",)
-"""Settings that shape only how a trained map is driven: a navigation run's ``reacher``
-config sets them for the map it runs, over the values the map was trained with."""
-
+COMMAND_SETTINGS = ep.COMMAND_SETTINGS
 
 
 @dataclass(frozen=True, slots=True)
@@ -271,7 +268,9 @@ class EkmModel:
         """The same map (its arrays shared) driven with other :data:`COMMAND_SETTINGS`."""
         unknown = sorted(set(command_settings) - set(COMMAND_SETTINGS))
         if unknown:
-            raise HybridNavError(f"reacher.{unknown[0]}: not a setting a trained map is driven with")
+            raise HybridNavError(
+                f"reacher.{unknown[0]}: not a setting a trained map is driven with"
+            )
         return replace(self, settings=replace(self.settings, **command_settings))
 
     def copy(self) -> EkmModel:

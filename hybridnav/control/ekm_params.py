@@ -33,3 +33,7 @@ REVERSALS = {"none": REVERSAL_NONE, "mirror": REVERSAL_MIRROR}
     E_MIRROR_MAX_D,
 ) = range(21)
 N_PARAMS = 21
+
+COMMAND_SETTINGS = ("mirror_max_distance_m",)
+"""EKM settings that shape only how a trained map is driven, not what it learns: a navigation
+run's ``reacher`` config sets them for the map it runs, over the values it was trained with."""

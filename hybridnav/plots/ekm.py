@@ -430,7 +430,7 @@ def figure_6(
                 clip_on=False,
                 label=r"mirror images $(\pi-\alpha_i, d_i)$",
             )
-            ax.legend(loc="upper left", frameon=False, fontsize=TICK_FONT_SIZE, handletextpad=0.2)
+            ax.legend(loc="upper left", frameon=False, prop=legend_font(), handletextpad=0.2)
         # a dotted line at the largest d, labelled just above it: the space there is empty
         d_max = float(weights[:, 1].max())
         ax.axhline(d_max, linestyle=":", linewidth=0.7, color="0.45", zorder=2)

@@ -159,8 +159,7 @@ def map_shape(models: Sequence[EkmModel]) -> MapShape:
         images = mirror_images(m)
         behind_mirrored += float(at_back.sum()) + float(
             np.sum(
-                (np.abs(images[:, 0]) >= BEHIND_ALPHA_RAD)
-                & (images[:, 1] >= BEHIND_MIN_DISTANCE_M)
+                (np.abs(images[:, 0]) >= BEHIND_ALPHA_RAD) & (images[:, 1] >= BEHIND_MIN_DISTANCE_M)
             )
         )
     n = max(len(models), 1)

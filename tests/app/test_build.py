@@ -48,7 +48,9 @@ def test_a_run_records_the_settings_its_model_ran_with(compose_cfg, ci_model: Pa
     recorded = yaml.safe_load(resolved_yaml(as_run(cfg)))
     stored = read_model(ci_model)
     assert recorded["reacher"] == {
-        "name": "ekm", **stored.settings.as_dict(), "mirror_max_distance_m": 0.1
+        "name": "ekm",
+        **stored.settings.as_dict(),
+        "mirror_max_distance_m": 0.1,
     }
     assert recorded["reacher"]["anneal_steps"] == 16000  # CI_TRAINING's, not ekm.yaml's 80000
     assert (recorded["model"], recorded["model_trial"]) == (str(ci_model), 0)
@@ -71,5 +73,7 @@ def test_a_navigation_run_drives_a_trained_map_with_its_own_reversing_range(
     cfg = compose_cfg("run", "reacher=ekm", f"model={ci_model}")
     assert build_reacher(cfg).model.settings.mirror_max_distance_m == 0.1
     assert yaml.safe_load(resolved_yaml(as_run(cfg)))["reacher"]["mirror_max_distance_m"] == 0.1
-    cfg = compose_cfg("run", "reacher=ekm", f"model={ci_model}", "reacher.mirror_max_distance_m=null")
+    cfg = compose_cfg(
+        "run", "reacher=ekm", f"model={ci_model}", "reacher.mirror_max_distance_m=null"
+    )
     assert build_reacher(cfg).model.settings.mirror_max_distance_m is None

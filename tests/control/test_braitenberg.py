@@ -127,5 +127,5 @@ def test_when_reversing_same_keeps_z_and_a_given_matrix_needs_it() -> None:
     with pytest.raises(HybridNavError, match="when_reversing"):
         BraitenbergAvoider(matrix=z)
     BraitenbergAvoider(matrix=z, when_reversing="same")
-    with pytest.raises(HybridNavError, match="avoider.when_reversing: must be one of"):
+    with pytest.raises(HybridNavError, match=r"avoider\.when_reversing: must be one of"):
         BraitenbergAvoider(when_reversing="backwards")

@@ -849,9 +849,7 @@ def test_a_target_behind_gets_the_mirror_of_the_command_in_front(
         assert ekm_command(alpha, 0.01, *args, mirror.packed) == ekm_command(
             alpha, 0.01, *args, plain.packed
         )
-    assert ekm_command(0.4, 0.1, *args, mirror.packed) == ekm_command(
-        0.4, 0.1, *args, plain.packed
-    )
+    assert ekm_command(0.4, 0.1, *args, mirror.packed) == ekm_command(0.4, 0.1, *args, plain.packed)
     # beyond mirror_max_distance_m the map itself serves a target behind (it turns)
     near = replace(mirror, settings=EkmSettings(reversal="mirror", mirror_max_distance_m=0.05))
     near.__post_init__()

@@ -61,7 +61,8 @@ def test_map_shape_counts_neurons_behind_the_robot_with_and_without_images() -> 
     assert mirrored.behind == 1  # (3.0, 0.07); (-3.0, 0.02) is too close
     assert mirrored.behind_with_mirror_images == 2  # and the image of (0.1, 0.08)
     assert sum(mirrored.neurons_per_sector) == 4
-    assert mirrored.neurons_per_sector[-1] == 1 and mirrored.neurons_per_sector[0] == 1
+    assert mirrored.neurons_per_sector[-1] == 1
+    assert mirrored.neurons_per_sector[0] == 1
     assert mirrored.max_distance_m == 0.16
     plain = map_shape([_model("none", weights)])
     assert plain.behind == plain.behind_with_mirror_images == 1

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from dataclasses import fields
+from dataclasses import MISSING, fields
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
@@ -101,14 +101,16 @@ def provenance_of(f: Fields) -> Provenance:
 
 
 def plain_row(kind: type[T], row: object, path: Path | str, where: str) -> T:
-    """A dataclass of plain fields from a JSON object, every field present."""
+    """A dataclass of plain fields from a JSON object: every field present but those with a
+    default, which a document from before they existed lacks."""
     if not isinstance(row, dict):
         raise HybridNavError(f"{path}: {where}: must be an object")
-    names = [spec.name for spec in fields(kind)]  # type: ignore[arg-type]
-    missing = [n for n in names if n not in row]
+    specs = fields(kind)  # type: ignore[arg-type]
+    required = [s.name for s in specs if s.default is MISSING and s.default_factory is MISSING]
+    missing = [n for n in required if n not in row]
     if missing:
         raise HybridNavError(f"{path}: {where}.{missing[0]}: missing")
-    return kind(**{n: row[n] for n in names})
+    return kind(**{s.name: row[s.name] for s in specs if s.name in row})
 
 
 class Document:

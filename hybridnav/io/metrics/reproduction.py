@@ -39,6 +39,17 @@ class ReachingSummary:
     capped_fraction: float
     stable_step: int | None
     train_wall_s: float | None
+    T_25mm_short_legs: float | None = None
+    """T(25 mm) over the legs of 0.1-0.2 m (None in a document from before it was kept)."""
+    oracle_T_25mm_short_legs: float | None = None
+    T_25mm_long_legs: float | None = None
+    """... over the legs of 0.4-0.5 m."""
+    oracle_T_25mm_long_legs: float | None = None
+    neurons_behind: float | None = None
+    """Neurons at |alpha_i| >= 2.9 rad and d_i >= 0.05 m, the mean over the trials."""
+    neurons_behind_with_mirror_images: float | None = None
+    neurons_per_sector: list[float] | None = None
+    """Neurons per 45 deg sector of alpha from -pi, the mean over the trials."""
 
     def get(self, key: str) -> Any:
         """A figure by its name (``E_mm``, ``P_5mm``, ...)."""

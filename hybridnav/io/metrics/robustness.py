@@ -25,6 +25,10 @@ class RobustnessRow:
     mean_time_to_goal_s: float | None
     mean_replans: float
     outcomes: dict[str, int]
+    mean_reversing_s: float | None = None
+    """Simulated time per run the fused command drove backwards (None: not measured)."""
+    contacts_reversing: int | None = None
+    """Contacts, over every run, that began while it did."""
 
 
 @dataclass(frozen=True, slots=True)
