@@ -71,7 +71,8 @@ VARIANTS: list[tuple[str, dict[str, Any], dict[str, Any]]] = [
 def measure(
     name: str, ekm: dict[str, Any], protocol: dict[str, Any], steps: int, seed: int = 0
 ) -> dict[str, Any]:
-    settings = replace(EkmSettings(), **ekm)
+    # the §3.1 protocol as hnav train runs it (train.yaml: reversing toward any target)
+    settings = replace(EkmSettings(mirror_max_distance_m=None), **ekm)
     rules = replace(ProtocolSettings(train_steps=steps), **protocol)
     arena = Arena.of(RobotSpec(), load_world(resolve_world("open_field")), 8, "slide", 1024, 128)
     start = time.perf_counter()

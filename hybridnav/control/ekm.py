@@ -86,9 +86,10 @@ class EkmSettings:
             map to learn what it can on its own, which in our trials is driving forward only.
         mirror_min_distance_m: the mirror serves targets behind at least this far away;
             closer ones are left to the map (switching ends there makes the robot dither).
-        mirror_max_distance_m: ... and at most this far (None: any distance); a target
-            behind and farther is left to the map, which turns to drive forward: a robot
-            that reverses all the way drives with two rear sensors for eyes.  It shapes only
+        mirror_max_distance_m: ... and at most this far (None: any distance, as the §3.1
+            protocol drives it: ``train.yaml``); a target behind and farther is left to the
+            map, which turns to drive forward: a robot that reverses all the way through a
+            room drives with two rear sensors for eyes.  It shapes only
             how a map is driven, not what it learns (:data:`COMMAND_SETTINGS`).
         mirror_learning_after_updates: moves that end behind are learned as their mirror
             images from this update on; before, as they are.  Mirrored from the first
@@ -120,7 +121,7 @@ class EkmSettings:
     exploration_final_mps: float = 0.0
     reversal: str = "mirror"
     mirror_min_distance_m: float = 0.02
-    mirror_max_distance_m: float | None = None
+    mirror_max_distance_m: float | None = 0.1
     mirror_learning_after_updates: int = 20_000
     max_wheel_speed_mps: float = 0.16
 

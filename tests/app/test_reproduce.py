@@ -216,8 +216,8 @@ def _report_files() -> list[str]:
 
 
 def test_the_paper_scale_reproduction_meets_the_papers_figures(paper_scale: Path) -> None:
-    """Every figure the paper states for the indirect map but T(25 mm) (see the docs), the
-    direct mapping's too, and each scenario reaches its goal."""
+    """Every figure the paper states for the indirect map (T(25 mm) through the reversal
+    mirror, docs/ekm.md), the direct mapping's too, and each scenario reaches its goal."""
     doc = Reproduction.read(paper_scale / "metrics.json")
     verdicts = {(r.index, r.mapping): r.verdict for r in doc.paper_comparison}
     assert verdicts == {
@@ -226,7 +226,7 @@ def test_the_paper_scale_reproduction_meets_the_papers_figures(paper_scale: Path
         ("P(5 mm)", "indirect"): "as good or better",
         ("P(5 mm)", "direct"): None,
         ("P(25 mm)", "indirect"): "as good or better",
-        ("T(25 mm)", "indirect"): "not reached",
+        ("T(25 mm)", "indirect"): "as good or better",
         ("T(25 mm)", "direct"): "as good or better",
         ("largest d_i", "indirect"): None,
         ("largest d_i", "direct"): None,
@@ -236,10 +236,11 @@ def test_the_paper_scale_reproduction_meets_the_papers_figures(paper_scale: Path
     # the paper's direct map misses P(5 mm) > 0.9; ours too, as the paper says of it
     assert doc.reaching["direct"].P_5mm is not None
     assert doc.reaching["direct"].P_5mm < 0.9
-    # T(25 mm), indirect: the one figure not reached; measured 10.01 against the paper's 9
-    t_25 = doc.reaching["indirect"].T_25mm
+    # T(25 mm), indirect: within issue 15's 1.15 x the oracle on the same targets
+    t_25, oracle_t_25 = doc.reaching["indirect"].T_25mm, doc.reaching["indirect"].oracle_T_25mm
     assert t_25 is not None
-    assert t_25 < 1.15 * 9.0
+    assert oracle_t_25 is not None
+    assert t_25 <= min(9.0, 1.15 * oracle_t_25)
     assert {s.run.metrics.outcome for s in doc.scenarios.values()} == {"reached"}
     assert all(r.success_rate >= 0.9 for r in doc.robustness)
     # Fig. 9: the closed doorway makes the planner change its checkpoints

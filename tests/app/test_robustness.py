@@ -58,11 +58,14 @@ def test_same_seed_same_variant() -> None:
 def test_summary_counts_and_means() -> None:
     rows = [
         {"scenario": "s", "variant": "nominal", "outcome": "reached", "contacts": 0,
-         "path_ratio": 1.1, "min_clearance_m": 0.01, "time_to_goal_s": 20.0, "replans": 0},
+         "path_ratio": 1.1, "min_clearance_m": 0.01, "time_to_goal_s": 20.0, "replans": 0,
+         "reversing_s": 0.0, "contacts_reversing": 0},
         {"scenario": "s", "variant": "nominal", "outcome": "reached", "contacts": 2,
-         "path_ratio": 1.3, "min_clearance_m": 0.0, "time_to_goal_s": 30.0, "replans": 1},
+         "path_ratio": 1.3, "min_clearance_m": 0.0, "time_to_goal_s": 30.0, "replans": 1,
+         "reversing_s": 1.5, "contacts_reversing": 1},
         {"scenario": "s", "variant": "nominal", "outcome": "timeout", "contacts": 1,
-         "path_ratio": None, "min_clearance_m": 0.0, "time_to_goal_s": None, "replans": 3},
+         "path_ratio": None, "min_clearance_m": 0.0, "time_to_goal_s": None, "replans": 3,
+         "reversing_s": 4.5, "contacts_reversing": 1},
     ]  # fmt: skip
     (row,) = summarise(rows)
     assert row.runs == 3
@@ -72,7 +75,9 @@ def test_summary_counts_and_means() -> None:
     assert row.mean_path_ratio == pytest.approx(1.2)
     assert row.mean_time_to_goal_s == pytest.approx(25.0)
     assert row.outcomes == {"reached": 2, "timeout": 1}
+    assert (row.mean_reversing_s, row.contacts_reversing) == (pytest.approx(2.0), 2)
     assert "67 % (timeout 1)" in markdown_table([row])
+    assert "| 2.0 s, 2 |" in markdown_table([row])
 
 
 def test_unknown_variant_is_an_error() -> None:

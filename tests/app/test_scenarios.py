@@ -59,7 +59,8 @@ def test_scenarios_with_a_trained_ekm_reach_the_goal_through_the_doorways(
     assert out.outcome == "reached", metrics
     world = build_world(cfg)
     pose = record.events.pose
-    assert np.linalg.norm(pose[-1, :2] - world.goal_m) < 0.006
+    # stopped: commanded to stop once the goal is sensed within 5 mm (with noise), it coasts on
+    assert np.linalg.norm(pose[-1, :2] - world.goal_m) < 0.01
     west = world.doorway("west")
     assert abs(crossing_y(pose, 0.5) - west.center_m[1]) < west.width_m / 2
     east = world.doorway("upper" if scenario == "fig9_changed_environment" else "lower")

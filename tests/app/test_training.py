@@ -127,7 +127,7 @@ def test_metrics_json_layout(runs) -> None:
     out = runs("indirect")
     doc = _strict_json(out / "metrics.json")
     assert doc["schema"] == "hybridnav.metrics"
-    assert doc["schema_version"] == 1
+    assert doc["schema_version"] == 2
     assert doc["n_trials"] == 2
     assert doc["n_targets"] == 5
     assert doc["mapping"] == "indirect"

@@ -30,8 +30,9 @@ def open_field() -> World:
 
 
 def _trained_model(world: World, steps: int = 3000) -> EkmModel:
-    """A map trained briefly by the compiled loop: good enough to reach targets."""
-    settings = EkmSettings(anneal_steps=steps)
+    """A map trained briefly by the compiled loop: good enough to reach targets (driven, as
+    the §3.1 protocol drives it, reversing toward any target behind)."""
+    settings = EkmSettings(anneal_steps=steps, mirror_max_distance_m=None)
     protocol = ProtocolSettings(n_trials=1, train_steps=steps)
     arena = Arena.of(RobotSpec(), world, 8, "slide", 1024, 128)
     streams = TrialStreams.of(0, 0)

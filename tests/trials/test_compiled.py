@@ -197,9 +197,12 @@ def test_paper_scale_protocol_meets_the_targets(open_field) -> None:
         direction_band_rad=0.3,
         exploration_initial_mps=0.03,
         exploration_final_mps=0.03,
+        reversal="none",
     )
+    # train.yaml: the §3.1 protocol reverses toward any target behind
+    indirect_settings = EkmSettings(mirror_max_distance_m=None)
     found = {}
-    for name, settings in (("indirect", EkmSettings()), ("direct", direct)):
+    for name, settings in (("indirect", indirect_settings), ("direct", direct)):
         jobs = [
             TrialJob(
                 CompiledKinematic(_arena(open_field)),
@@ -217,10 +220,13 @@ def test_paper_scale_protocol_meets_the_targets(open_field) -> None:
         )
     k5, k25 = protocol.epsilons_m.index(0.005), protocol.epsilons_m.index(0.025)
     indirect, baseline = found["indirect"].pooled, found["direct"].pooled
-    assert indirect.mean_positioning_error_m <= 0.003
+    assert indirect.mean_positioning_error_m <= 0.0015  # issue 15: E <= 1.5 mm
     assert indirect.reach_probability[k5] >= 0.95
     assert indirect.reach_probability[k25] >= 0.99
     assert indirect.mean_positioning_error_m < baseline.mean_positioning_error_m
     assert indirect.reach_probability[k5] > baseline.reach_probability[k5]
     assert indirect.time_to_target_steps_per_m[k25] < baseline.time_to_target_steps_per_m[k25]
     assert max(found["indirect"].max_distance_m) > max(found["direct"].max_distance_m)
+    # issue 15: T(25 mm) <= 9 steps/m and <= 1.15 x the oracle's on the same targets
+    oracle = found["indirect"].oracle.time_to_target_steps_per_m[k25]
+    assert indirect.time_to_target_steps_per_m[k25] <= min(9.0, 1.15 * oracle)
