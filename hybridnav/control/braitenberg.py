@@ -9,7 +9,7 @@ weights.  A full ``2 x n_ir`` matrix can be given instead.
 That vehicle looks forward; a robot driven backwards (the EKM's ``reversal: mirror``) meets
 obstacles with its rear, and the forward Z then turns the rear *into* an obstacle beside it.
 ``when_reversing: rear_vehicle`` answers with the same vehicle facing backwards instead
-(:func:`reversed_layout_matrix`), so the two rear sensors brake and steer as the front ones do.
+(:func:`layout_matrix` with ``facing_back``), so the two rear sensors brake and steer as the front ones do.
 """
 
 from __future__ import annotations
@@ -41,12 +41,23 @@ def layout_matrix(
     inhibition_mps: float,
     excitation_mps: float,
     rear_mps: float,
+    facing_back: bool = False,
 ) -> FloatArray:
     """Z ``(2, n_ir)`` [m/s per unit reading] from the sensor layout (§2.4, Fig. 3).
 
     Row 0 drives the left wheel, row 1 the right.  A sensor's side is the sign of its
     heading, or of its lateral position for a sensor looking straight ahead.
+
+    ``facing_back``: the same vehicle facing backwards.  Seen from the rear the sensors look
+    180 deg further round and sit mirrored front to back and left to right, and the virtual
+    vehicle's left wheel is the real right one, turning the other way: an obstacle behind on
+    the left drives the real right wheel forward and swings the rear away from it.
     """
+    if facing_back:
+        turned = [((h + 360.0) % 360.0) - 180.0 for h in headings_deg]
+        mirrored = [(-p[0], -p[1]) for p in positions_m]
+        z = layout_matrix(turned, mirrored, inhibition_mps, excitation_mps, rear_mps)
+        return -z[::-1].copy()
     headings = np.asarray(headings_deg, dtype=np.float64)
     lateral = np.array([p[1] for p in positions_m], dtype=np.float64)
     side = np.sign(np.where(np.abs(headings) > 1e-9, np.sin(np.radians(headings)), lateral))
@@ -62,26 +73,6 @@ def layout_matrix(
     z[1, right_side] = excitation_mps * front[right_side]
     z[:, ~is_front] = rear_mps
     return z
-
-
-def reversed_layout_matrix(
-    headings_deg: Sequence[float],
-    positions_m: Sequence[Sequence[float]],
-    inhibition_mps: float,
-    excitation_mps: float,
-    rear_mps: float,
-) -> FloatArray:
-    """Z ``(2, n_ir)`` of the same Type-3C vehicle facing backwards.
-
-    Seen from the rear the sensors look 180 deg further round and sit mirrored front to back
-    and left to right, and the virtual vehicle's left wheel is the real right one, turning
-    the other way: an obstacle behind on the left drives the real right wheel forward and
-    swings the rear away from it.
-    """
-    turned = [((h + 360.0) % 360.0) - 180.0 for h in headings_deg]
-    mirrored = [(-p[0], -p[1]) for p in positions_m]
-    z = layout_matrix(turned, mirrored, inhibition_mps, excitation_mps, rear_mps)
-    return -z[::-1].copy()
 
 
 WHEN_REVERSING = ("same", "rear_vehicle")
@@ -176,7 +167,7 @@ class BraitenbergAvoider:
                 )
             self.control_matrix = z
         self.reversing_matrix = (
-            reversed_layout_matrix(*layout)
+            layout_matrix(*layout, facing_back=True)
             if when_reversing == "rear_vehicle"
             else self.control_matrix
         )

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hybridnav.control.ekm import EkmModel
-from hybridnav.signals import FloatArray
+from hybridnav.signals import FloatArray, wrap_angle
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -136,14 +136,20 @@ class MapShape:
 
 
 def mirror_images(model: EkmModel) -> FloatArray:
-    """``(n, 2)`` the points (π - α_i, d_i), wrapped to (-π, π], that ``reversal=mirror``
+    """``(n, 2)`` the points (π - α_i, d_i), wrapped to [-π, π), that ``reversal=mirror``
     drives by: those of the neurons a target behind the robot is mirrored onto."""
     if model.settings.reversal != "mirror":
         return np.empty((0, 2))
     w = model.sensory_weights
-    alpha = np.angle(np.exp(1j * (math.pi - w[:, 0])))
+    alpha = wrap_angle(math.pi - w[:, 0])
     used = (np.abs(alpha) > math.pi / 2) & (w[:, 1] >= model.settings.mirror_min_distance_m)
     return np.column_stack([alpha[used], w[used, 1]])
+
+
+def _behind(points: FloatArray) -> float:
+    """How many of the (α, d) points encode a target behind the robot."""
+    at_back = (np.abs(points[:, 0]) >= BEHIND_ALPHA_RAD) & (points[:, 1] >= BEHIND_MIN_DISTANCE_M)
+    return float(at_back.sum())
 
 
 def map_shape(models: Sequence[EkmModel]) -> MapShape:
@@ -154,14 +160,9 @@ def map_shape(models: Sequence[EkmModel]) -> MapShape:
     for m in models:
         w = m.sensory_weights
         counts += np.histogram(w[:, 0], bins=edges)[0]
-        at_back = (np.abs(w[:, 0]) >= BEHIND_ALPHA_RAD) & (w[:, 1] >= BEHIND_MIN_DISTANCE_M)
-        behind += float(at_back.sum())
-        images = mirror_images(m)
-        behind_mirrored += float(at_back.sum()) + float(
-            np.sum(
-                (np.abs(images[:, 0]) >= BEHIND_ALPHA_RAD) & (images[:, 1] >= BEHIND_MIN_DISTANCE_M)
-            )
-        )
+        own = _behind(w)
+        behind += own
+        behind_mirrored += own + _behind(mirror_images(m))
     n = max(len(models), 1)
     return MapShape(
         sector_edges_rad=tuple(float(e) for e in edges),
