@@ -8,8 +8,11 @@ defaults:
   - reacher: classic
   - avoider: braitenberg
   - fusion: weighted
+  - sensed_map: grid
+  - recovery: escalating
   - _self_
   - experiment: null        # a scenario of §3.2, e.g. experiment=fig7_static_obstacle
+  - navigation: null        # navigation=paper: no sensed map, no recovery, the paper's checkpoints
   - debug: null             # debug=smoke: CI-sized
 
 task_name: run

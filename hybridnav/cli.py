@@ -366,6 +366,44 @@ def worlds_show(
     typer.echo(f"wrote {written}")
 
 
+@worlds_app.command("generate")
+def worlds_generate(
+    suite: Annotated[
+        str, typer.Option("--suite", "-s", help="A suite config (conf/suite/) or its file.")
+    ] = "floorplans",
+    index: Annotated[
+        list[int] | None,
+        typer.Option("--index", "-i", help="A world of the suite (repeatable); else a range."),
+    ] = None,
+    first: Annotated[int, typer.Option("--first", help="The range's first world.")] = 0,
+    count: Annotated[
+        int | None, typer.Option("--count", "-n", help="How many worlds [default: to the end].")
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", help="Folder to write [default: worlds_generated/SUITE]."),
+    ] = None,
+) -> None:
+    """Write a seeded suite's floor plans as world files, one line per file."""
+    with user_errors():
+        from hybridnav.io.files import atomic_write_text
+        from hybridnav.world.files import world_from_text
+        from hybridnav.world.floorplans import floor_plan_text, load_suite, world_name
+
+        spec = load_suite(suite)
+        if index and (first or count is not None):
+            raise HybridNavError("--index: give either --index or --first/--count, not both")
+        if count is not None and count < 0:
+            raise HybridNavError(f"--count: expected an integer >= 0, got {count}")
+        chosen = index or range(first, spec.count if count is None else first + count)
+        folder = Path("worlds_generated", spec.name) if out is None else out
+        for i in chosen:
+            path = folder / f"{world_name(spec, i)}.yaml"
+            text = floor_plan_text(spec, i)  # an index outside the suite is refused here
+            world_from_text(text, str(path))  # the file's own text, checked before writing
+            typer.echo(f"wrote {atomic_write_text(path, text, 'world file')}")
+
+
 def main() -> None:
     """Entry point of the ``hnav`` console script."""
     import signal

@@ -152,8 +152,12 @@ avoiders = Registry(
     "avoider", "hybridnav.avoiders", ("hybridnav.control.avoid", "hybridnav.control.braitenberg")
 )
 fusions = Registry("fusion", "hybridnav.fusions", ("hybridnav.control.fusion",))
+sensed_maps = Registry("sensed_map", "hybridnav.sensed_maps", ("hybridnav.plan.sensed",))
+recoveries = Registry("recovery", "hybridnav.recoveries", ("hybridnav.control.recovery",))
 
-SLOTS: dict[str, Registry] = {r.slot: r for r in (sims, planners, reachers, avoiders, fusions)}
+SLOTS: dict[str, Registry] = {
+    r.slot: r for r in (sims, planners, reachers, avoiders, fusions, sensed_maps, recoveries)
+}
 
 CONF_GROUP = "hybridnav.conf"
 """Entry-point group naming packages whose ``conf/`` folder joins the config search path."""

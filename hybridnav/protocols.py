@@ -17,7 +17,9 @@ if TYPE_CHECKING:
         FloatArray,
         Observation,
         Pose,
+        RecoveryAction,
         SensoryInput,
+        Stall,
         WheelSpeeds,
     )
     from hybridnav.world.model import World, WorldChange
@@ -66,6 +68,43 @@ class ReversingAvoider(Protocol):
 
     def command_reversing(self, u_o: FloatArray) -> WheelSpeeds:
         """c_o for the ``(n_ir,)`` IR readings u_o, the robot being driven backwards."""
+        ...
+
+
+@runtime_checkable
+class SensedMap(Protocol):
+    """What the robot has sensed, entering the planner's known world as it is discovered.
+
+    The runtime resets it at the start of a run, shows it the IR readings at every obstacle-
+    avoidance tick, and plans on :meth:`known_world` instead of the world file's known part.
+    """
+
+    def reset(self, robot: RobotSpec) -> None:
+        """Forget everything: a new run with ``robot`` (its sensors' layout and range)."""
+        ...
+
+    def observe(self, belief: World, pose: Pose, ir: FloatArray, now_ms: int) -> bool:
+        """Take in the readings ``ir`` at ``pose``; whether they change the way to the goal
+        beyond what ``belief`` (the planner's world) holds, so that the planner must be asked
+        now (a doorway found closed).  Anything else found waits for the next replan."""
+        ...
+
+    def mark(self, points_m: FloatArray, now_ms: int) -> None:
+        """Mark ``(N, 2)`` points solid (a stalled spot), as if sensed at ``now_ms``."""
+        ...
+
+    def known_world(self, belief: World, now_ms: int) -> World:
+        """``belief`` with what is sensed added: obstacles found, doorways found closed."""
+        ...
+
+
+@runtime_checkable
+class Recovery(Protocol):
+    """What to do when the robot stalls (no progress for a few seconds): a behaviour, or
+    None to leave the reactive layer as it is (the paper)."""
+
+    def recover(self, stall: Stall) -> RecoveryAction | None:
+        """The behaviour for ``stall`` (``stall.count`` earlier ones failed), or None."""
         ...
 
 

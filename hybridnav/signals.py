@@ -114,6 +114,43 @@ def egocentric(pose: Pose, xy_m: Any) -> SensoryInput:
     return SensoryInput(alpha, d)
 
 
+@dataclass(frozen=True, slots=True)
+class Stall:
+    """The robot has stopped getting anywhere: what a recovery behaviour is told.
+
+    Attributes:
+        t_ms: when the stall was detected.
+        pose: the robot's pose then.
+        u_p: the active checkpoint as sensed then.
+        ir: ``(n_ir,)`` the IR readings then.
+        count: stalls before this one with no progress between (0: the first).
+    """
+
+    t_ms: int
+    pose: Pose
+    u_p: SensoryInput
+    ir: FloatArray
+    count: int
+
+
+@dataclass(frozen=True, slots=True)
+class RecoveryAction:
+    """What a recovery behaviour does about a stall.
+
+    Attributes:
+        behaviour: its name, recorded in the trajectory (``turn``, ``back_off``, ...).
+        command: the command that stands in for c_p while it lasts (fusion and obstacle
+            avoidance still act on it).
+        duration_ms: how long it lasts; target reaching resumes after it.
+        replan: ask the planner again when it ends, the stalled spot marked on the sensed map.
+    """
+
+    behaviour: str
+    command: WheelSpeeds
+    duration_ms: int
+    replan: bool = False
+
+
 class Observation(NamedTuple):
     """What a module may read at an event (a named tuple: built every 128 ms tick, cheaply).
 

@@ -10,3 +10,5 @@ no_progress_ms: 15360              # replan from the current pose after this lon
 progress_m: 0.01                   # coming this much closer to the checkpoint counts as progress
 stop_on_contact: false             # true: the first contact ends the run as `collided`
 change_clearance_m: 0.005         # a timed change that adds a solid waits until the robot's body is this far clear of it
+stall_ms: 3072                     # stalled: within stall_distance_m of one spot this long (0: never); see the recovery slot
+stall_distance_m: 0.02

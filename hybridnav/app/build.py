@@ -173,5 +173,7 @@ def build_experiment(cfg: DictConfig) -> Experiment:
         fusion=build_slot(cfg, "fusion"),
         robot=robot,
         settings=settings,
+        sensed_map=build_slot(cfg, "sensed_map") if "sensed_map" in cfg else None,
+        recovery=build_slot(cfg, "recovery") if "recovery" in cfg else None,
     )
     return Experiment(world=world, robot=robot, runtime=runtime)

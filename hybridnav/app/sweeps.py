@@ -521,6 +521,19 @@ def _interrupted_sweep(sweep_dir: Path, total: int) -> str:
     )
 
 
+def _stop_ray_log_forwarding() -> None:
+    """Disconnect from Ray, if a sweep used it, before the summary is printed.
+
+    Ray's driver forwards the workers' output from a thread of its own, late and with
+    ``print`` (text, then newline, in two writes); still connected, it wrote a job's last line
+    into the middle of the summary line.  Shutting down joins that thread.  On a cluster it
+    only disconnects this driver: the cluster keeps running.
+    """
+    ray = sys.modules.get("ray")
+    if ray is not None and ray.is_initialized():
+        ray.shutdown()
+
+
 @contextmanager
 def supervise() -> Iterator[SweepLog]:
     """Wrap every launcher Hydra builds meanwhile; end a sweep with its summary and exit code.
@@ -544,6 +557,9 @@ def supervise() -> Iterator[SweepLog]:
         Plugins.instantiate_launcher = original  # type: ignore[method-assign]
         if log.results:
             code = log.exit_code()
-            print(log.summary(), file=sys.stderr if code else sys.stdout, flush=True)
+            _stop_ray_log_forwarding()
+            stream = sys.stderr if code else sys.stdout
+            stream.write(log.summary() + "\n")  # one write: no other thread's text inside it
+            stream.flush()
             if code and sys.exc_info()[0] is None:
                 raise SystemExit(code)

@@ -20,6 +20,7 @@ from hybridnav.errors import check_number
 from hybridnav.plan.workspace import Workspace, contains_point, segments_visible, workspace
 from hybridnav.plugins import planners
 from hybridnav.signals import Checkpoints, FloatArray, Pose
+from hybridnav.world.geometry import clearance
 from hybridnav.world.model import World
 
 IntArray = npt.NDArray[np.int64]
@@ -355,6 +356,50 @@ def merge_close(
     return np.array(out, dtype=np.float64).reshape(-1, 2), np.array(merged, dtype=bool)
 
 
+_RING_DIRECTIONS = 16
+_RING_STEPS = 4
+
+
+def keep_clear(
+    checkpoints: FloatArray, start_m: FloatArray, ws: Workspace, clearance_m: float
+) -> FloatArray:
+    """Move each intermediate checkpoint closer than ``clearance_m`` to a solid (a jamb, a
+    corner) to the nearby point that keeps the most clearance up to ``clearance_m``.
+
+    Line of sight puts a checkpoint where the route must turn, which is a vertex of F: a
+    grown jamb's or corner's, exactly ``robot_radius_m + margin_m`` from the solid; a robot
+    that turns there cuts it.  Candidates lie on rings around the checkpoint out to the
+    shortfall; one is taken only if the legs from the checkpoint before (the start for the
+    first, in ``ws.reach``) and to the one after stay in F, so the plan stays valid.  The goal
+    never moves.
+    """
+    out = checkpoints.copy()
+    angles = np.linspace(0.0, 2.0 * math.pi, _RING_DIRECTIONS, endpoint=False)
+    ring = np.column_stack([np.cos(angles), np.sin(angles)])
+    for i in range(len(out) - 1):
+        point = out[i]
+        gap = float(clearance(point.reshape(1, 2), ws.geometry)[0])
+        if gap >= clearance_m:
+            continue
+        radii = (clearance_m - gap) * np.arange(1, _RING_STEPS + 1) / _RING_STEPS
+        candidates = (point + radii[:, None, None] * ring[None, :, :]).reshape(-1, 2)
+        prev = start_m if i == 0 else out[i - 1]
+        region = ws.reach if i == 0 else ws.free
+        ok = segments_visible(region, prev, candidates) & segments_visible(
+            ws.free, candidates, out[i + 1]
+        )
+        if not ok.any():
+            continue
+        candidates = candidates[ok]
+        score = np.minimum(clearance(candidates, ws.geometry), clearance_m)
+        best = np.flatnonzero(score >= score.max() - 1e-9)
+        shift = np.linalg.norm(candidates[best] - point, axis=1)
+        choice = candidates[best[int(np.argmin(shift))]]
+        if score.max() > gap:
+            out[i] = choice
+    return out
+
+
 @planners.register("cells")
 class CellsPlanner:
     """Checkpoints through a vertical trapezoidal decomposition of the free space.
@@ -393,21 +438,34 @@ class CellsPlanner:
     The free space and the decomposition are cached per world state, so a replan on an
     unchanged world costs a cell lookup, a small A* and a few visibility tests.
 
+    5. Beyond the paper, a checkpoint left closer than ``robot_radius_m + margin_m +
+       checkpoint_margin_m`` to a solid (at a jamb or a corner, where the route turns) moves
+       to the nearby point with the most clearance up to that, its legs kept in F
+       (:func:`keep_clear`); 0 keeps the paper's checkpoints.
+
     Args:
         robot_radius_m: the robot's radius [m] (the robot preset's ``radius_m``).
         margin_m: extra clearance the route keeps beyond the radius [m].
         merge_distance_m: checkpoints closer than this merge into one [m]; 0: never.
+        checkpoint_margin_m: the clearance checkpoints keep beyond the route's [m]; 0: none.
 
     Raises:
         HybridNavError: a parameter is out of range (naming ``planner.<field>``).
     """
 
     def __init__(
-        self, robot_radius_m: float = 0.025, margin_m: float = 0.01, merge_distance_m: float = 0.1
+        self,
+        robot_radius_m: float = 0.025,
+        margin_m: float = 0.01,
+        merge_distance_m: float = 0.1,
+        checkpoint_margin_m: float = 0.02,
     ) -> None:
         self.robot_radius_m = check_number("planner.robot_radius_m", robot_radius_m, gt=0.0)
         self.margin_m = check_number("planner.margin_m", margin_m, ge=0.0)
         self.merge_distance_m = check_number("planner.merge_distance_m", merge_distance_m, ge=0.0)
+        self.checkpoint_margin_m = check_number(
+            "planner.checkpoint_margin_m", checkpoint_margin_m, ge=0.0
+        )
 
     def plan(self, world: World, start: Pose, goal_xy_m: FloatArray) -> Checkpoints:
         """Checkpoints ``(K, 2)`` [m] from ``start`` to ``goal_xy_m`` on the known ``world``.
@@ -456,4 +514,7 @@ class CellsPlanner:
         if self.merge_distance_m > 0.0:
             checkpoints, _ = merge_close(checkpoints, start_m, ws.free, self.merge_distance_m)
         checkpoints[-1] = goal
+        if self.checkpoint_margin_m > 0.0:
+            growth_m = self.robot_radius_m + self.margin_m + self.checkpoint_margin_m
+            checkpoints = keep_clear(checkpoints, start_m, ws, growth_m)
         return checkpoints

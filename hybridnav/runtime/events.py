@@ -15,6 +15,8 @@ class EventKind(IntEnum):
     PLANNER = 1
     REACH = 2
     AVOID = 3
+    RECOVERY = 4
+    """Not queued: the row a recovery behaviour records when it starts (in a reach tick)."""
 
 
 EVENT_NAMES = [k.name.lower() for k in EventKind]

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hybridnav.errors import HybridNavError, check_number
-from hybridnav.protocols import ObstacleAvoider, Planner, ReversingAvoider
+from hybridnav.protocols import ObstacleAvoider, Planner, ReversingAvoider, SensedMap
 from hybridnav.robot.sensing import sense_checkpoint
 from hybridnav.robot.spec import RobotSpec
 from hybridnav.signals import (
@@ -29,6 +29,7 @@ from hybridnav.signals import (
     Observation,
     Pose,
     SensoryInput,
+    Stall,
     WheelSpeeds,
 )
 from hybridnav.world.geometry import obstacle_gap_m, polygon_gap_m
@@ -43,6 +44,8 @@ OUTCOMES = (REACHED, TIMEOUT, UNREACHABLE, COLLIDED)
 PLAN_START = "start"
 PLAN_WORLD_CHANGE = "world_change"
 PLAN_NO_PROGRESS = "no_progress"
+PLAN_SENSED = "sensed"
+PLAN_RECOVERY = "recovery"
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,6 +70,10 @@ class RuntimeSettings:
         change_clearance_m: a timed change that adds a solid (a doorway closing, an obstacle
             appearing) waits while its solid lies within this of the robot's body, and is
             tried again at every obstacle-avoidance tick (:meth:`RunRules.take_changes`).
+        stall_ms: the robot is stalled when it has stayed within ``stall_distance_m`` of one
+            spot for this long on its way to a checkpoint (0: never); the recovery slot
+            decides what happens then.
+        stall_distance_m: see ``stall_ms``.
     """
 
     reach_period_ms: int = 1024
@@ -80,6 +87,8 @@ class RuntimeSettings:
     progress_m: float = 0.01
     stop_on_contact: bool = False
     change_clearance_m: float = 0.005
+    stall_ms: int = 3072
+    stall_distance_m: float = 0.02
 
     def check(self, substep_ms: int, world: World | None = None) -> None:
         """Every period and world-change time must be a positive multiple of the substep."""
@@ -96,6 +105,8 @@ class RuntimeSettings:
         check_number("runtime.no_progress_ms", self.no_progress_ms, ge=0, integer=True)
         check_number("runtime.progress_m", self.progress_m, gt=0)
         check_number("runtime.change_clearance_m", self.change_clearance_m, ge=0)
+        check_number("runtime.stall_ms", self.stall_ms, ge=0, integer=True)
+        check_number("runtime.stall_distance_m", self.stall_distance_m, gt=0)
         for name in ("learn", "stop_on_contact"):
             if not isinstance(getattr(self, name), bool):
                 raise HybridNavError(
@@ -115,9 +126,10 @@ class RuntimeSettings:
 class Plan:
     """Checkpoints ``(K, 2)`` [m] the planner produced at ``t_ms``, and why it was asked.
 
-    ``reason`` is ``start``, ``world_change`` (a timed change altered the known world) or
-    ``no_progress`` (the robot stopped closing in on its checkpoint).  An empty plan means
-    the planner found the goal unreachable.
+    ``reason`` is ``start``, ``world_change`` (an announced change altered the known world),
+    ``no_progress`` (the robot stopped closing in on its checkpoint), ``sensed`` (the sensed
+    map found a doorway closed) or ``recovery`` (a recovery behaviour asked).  An empty
+    plan means the planner found the goal unreachable.
     """
 
     t_ms: int
@@ -203,6 +215,62 @@ class ProgressWatch:
         return False
 
 
+@dataclass(slots=True)
+class StallWatch:
+    """Says when the robot has stayed within ``distance_m`` of one spot for ``limit_ms``.
+
+    Staying put covers both stalls seen: c_p and c_o cancelling (the robot stands still) and
+    the two modules taking turns (it rocks on the spot).  ``count`` is the stalls since the
+    robot last passed a checkpoint.
+    """
+
+    limit_ms: int
+    distance_m: float
+    since_ms: int = 0
+    anchor: Pose | None = None
+    count: int = 0
+
+    def restart(self) -> None:
+        """Anchor afresh at the next check (after a recovery, or a checkpoint passed)."""
+        self.anchor = None
+
+    def stalled(self, pose: Pose, now_ms: int) -> bool:
+        """Whether the robot, at ``pose``, has stayed near the anchor for ``limit_ms``."""
+        if not self.limit_ms:
+            return False
+        anchor = self.anchor
+        if (
+            anchor is None
+            or math.hypot(pose.x_m - anchor.x_m, pose.y_m - anchor.y_m) >= self.distance_m
+        ):
+            self.anchor, self.since_ms = pose, now_ms
+            return False
+        if now_ms - self.since_ms >= self.limit_ms:
+            self.anchor, self.since_ms = pose, now_ms
+            return True
+        return False
+
+
+@dataclass(frozen=True, slots=True)
+class RecoveryRecord:
+    """A recovery behaviour as it ran: started at ``t_ms`` for ``duration_ms``, the
+    ``count``-th stall since the last checkpoint (0: the first)."""
+
+    t_ms: int
+    behaviour: str
+    duration_ms: int
+    count: int
+
+    def as_dict(self) -> dict[str, int | str]:
+        """JSON-ready."""
+        return {
+            "t_ms": self.t_ms,
+            "behaviour": self.behaviour,
+            "duration_ms": self.duration_ms,
+            "count": self.count,
+        }
+
+
 def solids_differ(before: World, after: World) -> bool:
     """Whether two states of a world differ in their static solids (a doorway open or closed,
     an obstacle present or not); of the known worlds, whether the planner must hear of it."""
@@ -279,6 +347,9 @@ class RunRules:
         world: the world as it is now (timed changes applied as they happen); its
             ``changes`` are the schedule, which :meth:`take_changes` works through.
         sense_rng: the checkpoint sensing's noise (two standard normals per sensing).
+        sensed_map: what the robot has sensed (None: the planner knows what it is told).
+        belief: the world as the planner was told it: the known part, with the announced
+            changes applied as they happened.
         plans: every plan, in order; the last is in force.
         checkpoint_index: the active checkpoint's index in the plan in force.
         checkpoint_ticks: reach ticks spent on the active checkpoint.
@@ -292,6 +363,9 @@ class RunRules:
         scheduled: timed changes not yet due, in time order.
         waiting: changes that came due but wait for the robot to clear their solid.
         retry_ms: when the waiting changes are tried again (the next avoidance tick).
+        stall_watch: says when the robot is stalled.
+        stalls: stalls detected so far.
+        recoveries: every recovery behaviour run, in order.
     """
 
     planner: Planner
@@ -299,7 +373,12 @@ class RunRules:
     settings: RuntimeSettings
     world: World
     sense_rng: np.random.Generator
+    sensed_map: SensedMap | None = None
+    belief: World = field(init=False)
     progress: ProgressWatch = field(init=False)
+    stall_watch: StallWatch = field(init=False)
+    stalls: int = 0
+    recoveries: list[RecoveryRecord] = field(default_factory=list)
     plans: list[Plan] = field(default_factory=list)
     checkpoint_index: int = 0
     checkpoint_ticks: int = 0
@@ -316,7 +395,11 @@ class RunRules:
 
     def __post_init__(self) -> None:
         self.progress = ProgressWatch(self.settings.no_progress_ms, self.settings.progress_m)
+        self.stall_watch = StallWatch(self.settings.stall_ms, self.settings.stall_distance_m)
         self.scheduled = sorted(self.world.changes, key=lambda c: c.t_ms)
+        self.belief = self.world.known()
+        if self.sensed_map is not None:
+            self.sensed_map.reset(self.robot)
 
     @property
     def checkpoints(self) -> Checkpoints:
@@ -346,7 +429,7 @@ class RunRules:
 
     def take_changes(self, pose: Pose, now_ms: int) -> tuple[list[WorldChange], bool]:
         """The timed changes that happen at ``now_ms``, applied to the rules' world; and
-        whether the planner must hear of them.
+        whether the planner must hear of them (an announced change to what it knows).
 
         The rule: a change comes due at its time.  One that adds a solid (a doorway closing,
         an obstacle appearing) waits while that solid lies within ``change_clearance_m`` of
@@ -365,7 +448,7 @@ class RunRules:
             self.waiting.append(due)
         if not self.waiting:
             return [], False
-        before = self.world
+        before = self.belief
         reach_m = self.robot.radius_m + self.settings.change_clearance_m
         applied, waiting = [], []
         for change in self.waiting:
@@ -373,20 +456,21 @@ class RunRules:
                 waiting.append(change)
                 continue
             self.world = self.world.apply(change)
+            if change.announced:
+                self.belief = self.belief.apply(change)
             self.changes.append(AppliedChange(change.t_ms, change.action, change.target, now_ms))
             applied.append(change)
         self.waiting = waiting
         period = self.settings.avoid_period_ms
         self.retry_ms = (now_ms // period + 1) * period
-        replan = bool(applied) and solids_differ(before.known(), self.world.known())
-        return applied, replan
+        return applied, self.belief is not before and solids_differ(before, self.belief)
 
     def plan(self, pose: Pose, now_ms: int, reason: str) -> Checkpoints:
         """Ask the planner from ``pose``; a changed plan starts at its first checkpoint.
 
         An empty plan (no way to the goal) ends the run as ``unreachable``.
         """
-        planned = self.planner.plan(self.world.known(), pose, self.world.goal_m)
+        planned = self.planner.plan(self.planning_world(now_ms), pose, self.world.goal_m)
         checkpoints = np.asarray(planned, dtype=np.float64).reshape(-1, 2)
         unchanged = bool(self.plans) and np.array_equal(self.plans[-1].checkpoints_m, checkpoints)
         self.plans.append(Plan(now_ms, checkpoints, reason))
@@ -398,6 +482,46 @@ class RunRules:
             self.progress.restart(now_ms)
         return checkpoints
 
+    def planning_world(self, now_ms: int) -> World:
+        """What the planner plans on: :attr:`belief`, with what the robot has sensed."""
+        if self.sensed_map is None:
+            return self.belief
+        return self.sensed_map.known_world(self.belief, now_ms)
+
+    def observe(self, pose: Pose, ir: FloatArray, now_ms: int) -> bool:
+        """Show the sensed map the IR readings at ``pose``; whether the planner must be asked
+        again now (a doorway on no announced change found closed)."""
+        if self.sensed_map is None or self.goal_reached:
+            return False
+        return self.sensed_map.observe(self.belief, pose, ir, now_ms)
+
+    def stall(self, pose: Pose, u_p: SensoryInput, ir: FloatArray, now_ms: int) -> Stall | None:
+        """A :class:`~hybridnav.signals.Stall` if the robot, steering to the checkpoint at
+        ``u_p``, has stayed put for ``stall_ms`` (not at the goal's doorstep: there the last
+        few millimetres are small moves)."""
+        if u_p.d_m <= 2.0 * self.settings.goal_tolerance_m:
+            return None
+        watch = self.stall_watch
+        if not watch.stalled(pose, now_ms):
+            return None
+        self.stalls += 1
+        watch.count += 1
+        return Stall(now_ms, pose, u_p, ir, watch.count - 1)
+
+    def recovering(self, stall: Stall, behaviour: str, duration_ms: int) -> None:
+        """A recovery behaviour starts for ``stall``: record it; the watch starts afresh."""
+        self.recoveries.append(RecoveryRecord(stall.t_ms, behaviour, duration_ms, stall.count))
+        self.stall_watch.restart()
+
+    def mark_stalled_spot(self, stall: Stall, reach_m: float) -> None:
+        """Mark on the sensed map the spot ``reach_m`` ahead of where the robot stalled,
+        toward its checkpoint: what held it up, whether or not its IR saw anything new."""
+        if self.sensed_map is None:
+            return
+        toward = stall.pose.heading_rad + stall.u_p.alpha_rad
+        ahead = stall.pose.xy_m + reach_m * np.array([math.cos(toward), math.sin(toward)])
+        self.sensed_map.mark(ahead.reshape(1, 2), stall.t_ms)
+
     def sense(self, pose: Pose, now_ms: int) -> ActiveCheckpoint:
         """Sense the active checkpoint from ``pose``, passing those reached (the goal test)."""
         active = sense_active_checkpoint(
@@ -407,6 +531,7 @@ class RunRules:
         if active.passed:
             self.checkpoint_ticks = 0
             self.progress.restart(now_ms)
+            self.stall_watch.count = 0
         self.checkpoint_index = active.index
         if active.goal_reached:
             self.goal_reached = True

@@ -18,7 +18,9 @@ from hybridnav.protocols import (
     Fusion,
     ObstacleAvoider,
     Planner,
+    Recovery,
     SelfOrganising,
+    SensedMap,
     SimBackend,
     TargetReacher,
 )
@@ -27,17 +29,20 @@ from hybridnav.runtime.events import EventKind, EventQueue
 from hybridnav.runtime.recorder import EventBlock, Recorder
 from hybridnav.runtime.rules import (
     PLAN_NO_PROGRESS,
+    PLAN_RECOVERY,
+    PLAN_SENSED,
     PLAN_START,
     PLAN_WORLD_CHANGE,
     REACHED,
     TIMEOUT,
     AppliedChange,
     Plan,
+    RecoveryRecord,
     RunRules,
     RuntimeSettings,
     avoidance,
 )
-from hybridnav.signals import STOP, Observation, Pose, egocentric
+from hybridnav.signals import STOP, Observation, Pose, RecoveryAction, Stall, egocentric
 from hybridnav.world.model import World
 
 
@@ -57,6 +62,8 @@ class RunResult:
         events: the event rows, when the recorder kept them in memory.
         changes: every timed change applied, in order, with its scheduled and applied time
             (a change still waiting for the robot at the end is not among them).
+        stalls: how often the robot stalled (stayed put, ``runtime.stall_ms``).
+        recoveries: the recovery behaviours run, in order.
     """
 
     outcome: str
@@ -68,6 +75,8 @@ class RunResult:
     plans: tuple[Plan, ...]
     events: EventBlock | None = None
     changes: tuple[AppliedChange, ...] = ()
+    stalls: int = 0
+    recoveries: tuple[RecoveryRecord, ...] = ()
 
     @property
     def replans(self) -> int:
@@ -86,6 +95,9 @@ class Runtime:
         fusion: combines c_p and c_o into the motor command c (Eq. 10).
         robot: the robot simulated and sensed.
         settings: periods and the rules of a run.
+        sensed_map: what the IR readings reveal enters the planner's world (None: the paper's
+            planner, which knows only what it is told).
+        recovery: what to do when the robot stalls (None: nothing, as in the paper).
     """
 
     def __init__(
@@ -97,8 +109,12 @@ class Runtime:
         fusion: Fusion,
         robot: RobotSpec,
         settings: RuntimeSettings | None = None,
+        sensed_map: SensedMap | None = None,
+        recovery: Recovery | None = None,
     ) -> None:
         self.sim = sim
+        self.sensed_map = sensed_map
+        self.recovery = recovery
         self.planner = planner
         self.reacher = reacher
         self.avoider = avoider
@@ -143,7 +159,7 @@ class RuntimeRun:
     """One run of a :class:`Runtime`: its event queue, its modules' commands and its rules."""
 
     __slots__ = (
-        "_avoid", "_avoid_ms", "_fuse", "_keep", "_reach_ms", "c_o", "c_p", "last_reach_pose", "motor",
+        "_avoid", "_avoid_ms", "_fuse", "_keep", "_observe", "_reach_ms", "c_o", "c_p", "last_reach_pose", "motor",
         "now_ms", "obs", "outcome", "queue", "recorder", "rules", "runtime",
     )  # fmt: skip
 
@@ -160,13 +176,16 @@ class RuntimeRun:
         self._keep = recorder is None
         self.recorder = recorder or Recorder(runtime.robot.n_ir)
         self.obs: Observation = runtime.sim.reset(world, runtime.robot, start, sim_rng)
-        self.rules = RunRules(runtime.planner, runtime.robot, runtime.settings, world, sense_rng)
+        self.rules = RunRules(
+            runtime.planner, runtime.robot, runtime.settings, world, sense_rng, runtime.sensed_map
+        )
         self.c_p = self.c_o = self.motor = STOP
         # looked up once: the event loop runs these a few million times a simulated hour
         self._fuse = runtime.fusion.fuse
         self._avoid = avoidance(runtime.avoider)
         self._avoid_ms = runtime.settings.avoid_period_ms
         self._reach_ms = runtime.settings.reach_period_ms
+        self._observe = self.rules.observe if runtime.sensed_map is not None else None
         self.last_reach_pose: Pose | None = None
         self.now_ms = 0
         self.outcome: str | None = None
@@ -223,6 +242,8 @@ class RuntimeRun:
             plans=tuple(rules.plans),
             events=self.recorder.events() if self._keep else None,
             changes=tuple(rules.changes),
+            stalls=rules.stalls,
+            recoveries=tuple(rules.recoveries),
         )
 
     # -- event handling -----------------------------------------------------------------------
@@ -235,13 +256,16 @@ class RuntimeRun:
     def _handle(self, kind: int, payload: object) -> None:
         rt, now_ms = self.runtime, self.now_ms
         if kind == EventKind.AVOID:
-            self.c_o = self._avoid(self.obs.ir, self.c_p)
+            obs = self.obs
+            self.c_o = self._avoid(obs.ir, self.c_p)
             self.motor = self._fuse(self.c_p, self.c_o)
             self.queue.push(now_ms + self._avoid_ms, EventKind.AVOID)
+            if self._observe is not None and self._observe(obs.pose, obs.ir, now_ms):
+                self.queue.push(now_ms, EventKind.PLANNER, PLAN_SENSED)
         elif kind == EventKind.REACH:
-            self._reach(now_ms)
+            next_ms = self._reach(now_ms)
             self.motor = self._fuse(self.c_p, self.c_o)
-            self.queue.push(now_ms + self._reach_ms, EventKind.REACH)
+            self.queue.push(next_ms, EventKind.REACH)
         elif kind == EventKind.PLANNER:
             # a new plan starts from the current pose; the reacher takes it at its next tick
             if not len(self.rules.plan(self.obs.pose, now_ms, str(payload))):
@@ -256,8 +280,9 @@ class RuntimeRun:
             if next_ms is not None:
                 self.queue.push(next_ms, EventKind.WORLD)
 
-    def _reach(self, now_ms: int) -> None:
-        """The target-reaching tick: learn from the last move, pick the checkpoint, emit c_p."""
+    def _reach(self, now_ms: int) -> int:
+        """The target-reaching tick: learn from the last move, pick the checkpoint, emit c_p
+        (or start a recovery behaviour if the robot has stalled); when the next tick is."""
         rt, rules, pose = self.runtime, self.rules, self.obs.pose
         if rt.learns and self.last_reach_pose is not None and not rules.goal_reached:
             v = egocentric(self.last_reach_pose, pose.xy_m)
@@ -266,10 +291,31 @@ class RuntimeRun:
         u_p = rules.reach_tick(pose, now_ms)
         if u_p is None:
             self.c_p = STOP
-            return
+            return now_ms + self._reach_ms
+        stall = rules.stall(pose, u_p, self.obs.ir, now_ms)
+        if stall is not None and rt.recovery is not None:
+            action = rt.recovery.recover(stall)
+            if action is not None:
+                return self._recover(stall, action, now_ms)
         self.c_p = rt.reacher.command(u_p)
         if rules.stalled(u_p.d_m, now_ms):
             self.queue.push(now_ms, EventKind.PLANNER, PLAN_NO_PROGRESS)
+        return now_ms + self._reach_ms
+
+    def _recover(self, stall: Stall, action: RecoveryAction, now_ms: int) -> int:
+        """Run a recovery behaviour: its command stands in for c_p until it ends (a whole
+        number of avoidance periods), when target reaching resumes, after a replan if asked."""
+        period = self._avoid_ms
+        end_ms = now_ms + max(1, -(-action.duration_ms // period)) * period
+        self.rules.recovering(stall, action.behaviour, end_ms - now_ms)
+        self.c_p = action.command
+        self.motor = self._fuse(self.c_p, self.c_o)
+        self._record(EventKind.RECOVERY)
+        if action.replan:
+            reach_m = self.runtime.robot.radius_m + self.runtime.settings.stall_distance_m
+            self.rules.mark_stalled_spot(stall, reach_m)
+            self.queue.push(end_ms, EventKind.PLANNER, PLAN_RECOVERY)
+        return end_ms
 
     def _record(self, kind: int) -> None:
         o, c_p, c_o, motor = self.obs, self.c_p, self.c_o, self.motor

@@ -266,20 +266,21 @@ def _moving(r: FieldReader, index: int, reflectance: float) -> MovingObstacle:
 
 
 def _change(r: FieldReader, doorways: list[str], obstacles: list[str]) -> WorldChange:
-    r.check_keys(("t_ms", "action", "doorway", "obstacle"))
+    r.check_keys(("t_ms", "action", "doorway", "obstacle", "announced"))
     t_ms = r.integer("t_ms", expected="an integer >= 0 (milliseconds)")
     if t_ms < 0:
         raise r.error(f"expected an integer >= 0 (milliseconds), got {show(t_ms)}", "t_ms")
     action = r.choice("action", tuple(_CHANGE_TARGET))
     key = _CHANGE_TARGET[action]
-    r.check_keys(("t_ms", "action", key), f"a {action!r} change")
+    r.check_keys(("t_ms", "action", key, "announced"), f"a {action!r} change")
     target = r.string(key)
     names = doorways if key == "doorway" else obstacles
     if target not in names:
         noun = "a doorway" if key == "doorway" else "a static obstacle"
         hint = suggest(target, names)
         raise r.error(f"expected the name of {noun}, got {show(target)}{hint}", key)
-    return WorldChange(t_ms=t_ms, action=cast(ChangeAction, action), target=target)
+    announced = r.boolean("announced", True)
+    return WorldChange(t_ms, cast(ChangeAction, action), target, announced)
 
 
 def _checkpoints(top: FieldReader) -> FloatArray:

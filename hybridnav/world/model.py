@@ -127,11 +127,16 @@ class MovingObstacle:
 
 @dataclass(frozen=True, slots=True)
 class WorldChange:
-    """At ``t_ms``: close or open the doorway, or add or remove the obstacle, named ``target``."""
+    """At ``t_ms``: close or open the doorway, or add or remove the obstacle, named ``target``.
+
+    ``announced``: the planner is told when it happens (Fig. 9's doorway); otherwise only what
+    the robot senses can reveal it.
+    """
 
     t_ms: int
     action: ChangeAction
     target: str
+    announced: bool = True
 
 
 @dataclass(frozen=True, slots=True, eq=False)
