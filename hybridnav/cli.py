@@ -156,8 +156,23 @@ def robustness(
     ctx: typer.Context,
     seeds: Annotated[int, typer.Option(help="Seeds per scenario and variant.", min=1)] = 20,
     scenarios: Annotated[
-        str, typer.Option(help="Comma-separated experiment names (conf/experiment).")
-    ] = _SCENARIOS,
+        str | None,
+        typer.Option(
+            help="Comma-separated experiment names (conf/experiment); default: Figs. 7-9 and "
+            "the plain rooms, unless --worlds or --suite is given."
+        ),
+    ] = None,
+    worlds: Annotated[
+        str,
+        typer.Option(help="Comma-separated world names or files; a row each, by world name."),
+    ] = "",
+    suite: Annotated[
+        str,
+        typer.Option(
+            help="Generated floor plans: a conf/suite name (floorplans, floorplans_ci) or file; "
+            "one row over all its worlds."
+        ),
+    ] = "",
     variants: Annotated[
         str, typer.Option(help="nominal (the world as shipped), randomised, or both.")
     ] = "nominal,randomised",
@@ -166,10 +181,11 @@ def robustness(
         Path | None, typer.Option("--out", "-o", help="Folder; default results/robustness/<time>.")
     ] = None,
 ) -> None:
-    """Run each scenario over many seeds (and randomised worlds); write a table of outcomes.
+    """Run each scenario, world or generated suite over many seeds (and randomised worlds);
+    write a table of outcomes.
 
-    Extra arguments are overrides applied to every scenario, e.g. model=PATH reacher=classic
-    sim.contact=stop.
+    Extra arguments are overrides applied to every run, e.g. model=PATH reacher=classic
+    sim=pybullet navigation=paper.
     """
     import os
     import time
@@ -178,8 +194,16 @@ def robustness(
         from hybridnav.app.config import fresh_folder
         from hybridnav.app.robustness import run_sweep, scenario_configs
 
-        names = [n.strip() for n in scenarios.split(",") if n.strip()]
-        configs = scenario_configs(names, list(ctx.args))
+        def items(text: str) -> list[str]:
+            return [n.strip() for n in text.split(",") if n.strip()]
+
+        default = "" if worlds or suite else _SCENARIOS
+        configs = scenario_configs(
+            items(default if scenarios is None else scenarios),
+            list(ctx.args),
+            items(worlds),
+            items(suite),
+        )
         stamp = time.strftime("%Y-%m-%d_%H-%M-%S")
         target = out or fresh_folder(Path("results/robustness") / stamp)
         n_workers = workers if workers > 0 else os.cpu_count() or 1
@@ -377,11 +401,13 @@ def worlds_generate(
     ] = None,
     first: Annotated[int, typer.Option("--first", help="The range's first world.")] = 0,
     count: Annotated[
-        int | None, typer.Option("--count", "-n", help="How many worlds [default: to the end].")
+        int | None, typer.Option("--count", "-n", help="How many worlds (default: to the end).")
     ] = None,
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", help="Folder to write [default: worlds_generated/SUITE]."),
+        typer.Option(
+            "--out", "-o", help="Folder to write (default: worlds_generated/<suite name>)."
+        ),
     ] = None,
 ) -> None:
     """Write a seeded suite's floor plans as world files, one line per file."""

@@ -140,15 +140,18 @@ class RecoveryAction:
     Attributes:
         behaviour: its name, recorded in the trajectory (``turn``, ``back_off``, ...).
         command: the command that stands in for c_p while it lasts (fusion and obstacle
-            avoidance still act on it).
+            avoidance still act on it, unless ``unfused``).
         duration_ms: how long it lasts; target reaching resumes after it.
         replan: ask the planner again when it ends, the stalled spot marked on the sensed map.
+        unfused: the command goes to the motors as it is, obstacle avoidance left out: a
+            disc turning in place touches nothing, and c_o would only fight the turn.
     """
 
     behaviour: str
     command: WheelSpeeds
     duration_ms: int
     replan: bool = False
+    unfused: bool = False
 
 
 class Observation(NamedTuple):

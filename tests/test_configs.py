@@ -11,7 +11,15 @@ from hybridnav.app.build import build_experiment, build_robot, build_settings, b
 from hybridnav.app.config import node
 from hybridnav.errors import HybridNavError
 from hybridnav.plugins import SLOTS, Registry, constructor_parameters
-from hybridnav.protocols import Fusion, ObstacleAvoider, Planner, SimBackend, TargetReacher
+from hybridnav.protocols import (
+    Fusion,
+    ObstacleAvoider,
+    Planner,
+    Recovery,
+    SensedMap,
+    SimBackend,
+    TargetReacher,
+)
 from hybridnav.resources import data_dir
 
 CONF = data_dir("conf")
@@ -21,6 +29,8 @@ PROTOCOLS = {
     "reacher": TargetReacher,
     "avoider": ObstacleAvoider,
     "fusion": Fusion,
+    "sensed_map": SensedMap,
+    "recovery": Recovery,
 }
 OPTIONS = [(slot, p.stem) for slot in SLOTS for p in sorted((CONF / slot).glob("*.yaml"))]
 

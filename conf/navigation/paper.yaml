@@ -8,3 +8,4 @@ defaults:
 
 planner:
   checkpoint_margin_m: 0.0
+  doorway_approach_m: 0.0

@@ -1,13 +1,13 @@
 # The 200-world floor-plan suite (hybridnav.world.floorplans.FloorPlanSpec; every value here is its
 # default). World i is drawn from numpy's default_rng([seed, i]) alone, so it does not depend on
 # count. Ranges are [low, high], inclusive. Write the worlds: hnav worlds generate --suite floorplans
-name: floorplans                        # world i is named floorplans-<i, 3 digits>
-seed: 0
+name: floorplans                        # world 17 is named floorplans-017
+seed: 0                                 # world i draws from default_rng([seed, i])
 count: 200                              # the suite's worlds are 0 .. count - 1
 rows: [2, 3]                            # rooms down, drawn per world
 cols: [2, 3]                            # rooms across, drawn per world
 room_size_m: [0.35, 0.6]                # a column's width, a row's height, each drawn
-wall_thickness_m: 0.01
+wall_thickness_m: 0.01                  # internal walls; the bounds are solid too
 door_width_m: [0.09, 0.15]              # low >= 2 * (robot_radius_m + clearance_margin_m) + 0.01
 door_corner_clearance_m: 0.05           # a doorway gap's end from the room's corner
 extra_door_probability: 0.5             # each wall beyond a spanning tree gets a door: loops

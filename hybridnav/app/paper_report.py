@@ -120,6 +120,7 @@ def _robustness_rows(doc: Reproduction) -> list[list[str]]:
                 f"{r.success_rate:.0%}",
                 f"{r.mean_contacts:.2f}",
                 ratio,
+                "—" if r.mean_stalls is None else f"{r.mean_stalls:.2f}",
             ]
         )
     return rows
@@ -210,13 +211,18 @@ def report_markdown(doc: Reproduction, written: Sequence[Path]) -> str:
             "### Beyond the paper: each scenario over many seeds",
             "",
             "Nominal: the world as shipped, a new noise seed per run. Randomised: the obstacle, "
-            "the circling robot's phase and speed, or the closing time also drawn from the seed.",
+            "the circling robot's phase and speed, or the closing time also drawn from the seed. "
+            "Rows marked navigation=paper run the paper's navigation (no sensed map, no "
+            "recovery, checkpoints without the clearance margin); the others the defaults.",
             "",
         ]
         out += _table(
-            ["scenario", "variant", "runs", "reached", "mean contacts", "path ÷ shortest"],
+            [
+                "scenario", "variant", "runs", "reached", "mean contacts", "path ÷ shortest",
+                "stalls per run",
+            ],
             _robustness_rows(doc),
-        )
+        )  # fmt: skip
     out += ["", "## What made this", ""]
     out += _table(["stage", "wall time"], [[k, f"{v:.1f} s"] for k, v in doc.stage_wall_s.items()])
     out += [

@@ -259,12 +259,18 @@ def _stage(k: int, n: int, what: str) -> None:
     print(f"[{k}/{n}] {what}", flush=True)
 
 
+PAPER_NAVIGATION = ", navigation=paper"
+"""How the robustness rows of the paper's navigation are labelled."""
+
+
 def _robustness(settings: Settings, model: Path) -> list[RobustnessRow]:
     from hybridnav.app.robustness import VARIANTS, run_sweep, scenario_configs
 
-    configs = scenario_configs(
-        list(settings.scenarios), [f"model={model}", f"sim={settings.scenario_sim}"]
-    )
+    overrides = [f"model={model}", f"sim={settings.scenario_sim}"]
+    configs = scenario_configs(list(settings.scenarios), overrides)
+    # the paper's navigation beside the defaults (no sensed map, no recovery, its checkpoints)
+    paper = scenario_configs(list(settings.scenarios), [*overrides, "navigation=paper"])
+    configs.update({f"{name}{PAPER_NAVIGATION}": config for name, config in paper.items()})
     workers = settings.workers or os.cpu_count() or 1
     target = settings.out_dir / "robustness"
     run_sweep(configs, settings.robustness_seeds, list(VARIANTS), workers, target)

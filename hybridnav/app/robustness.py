@@ -114,12 +114,27 @@ def perturb_world(
 
 @dataclass(frozen=True, slots=True)
 class RobustnessJob:
-    """One run of the sweep: a scenario's resolved config, a seed and a variant."""
+    """One run of the sweep: a scenario's resolved config, a seed and a variant.
+
+    For a world of a generated suite, ``suite`` holds the suite's spec (as its mapping) and
+    ``world_index`` the world's index in it: the worker generates the world itself.
+    """
 
     scenario: str
     config: dict[str, Any]
     seed: int
     variant: str
+    suite: dict[str, Any] | None = None
+    world_index: int = 0
+
+
+def job_world(job: RobustnessJob, default: World) -> World:
+    """The world a job runs in: its suite's generated world, else ``default`` (its config's)."""
+    if job.suite is None:
+        return default
+    from hybridnav.world.floorplans import floor_plan, spec_from_mapping
+
+    return floor_plan(spec_from_mapping(job.suite, f"suite {job.scenario}"), job.world_index)
 
 
 def run_one(job: RobustnessJob) -> dict[str, Any]:
@@ -127,7 +142,7 @@ def run_one(job: RobustnessJob) -> dict[str, Any]:
     cfg = OmegaConf.create(job.config)
     exp = build_experiment(cfg)
     run_rng, world_rng = seed_generators(job.seed, 2)
-    world = exp.world
+    world = job_world(job, exp.world)
     if job.variant == "randomised":
         period_ms = exp.runtime.settings.reach_period_ms
         world = perturb_world(world, world_rng, exp.robot.radius_m, period_ms=period_ms)
@@ -145,9 +160,11 @@ def run_one(job: RobustnessJob) -> dict[str, Any]:
     reversing_s, contacts_reversing = reversing_figures(ev.t_ms, ev.c, ev.contact)
     return {
         "scenario": job.scenario,
+        "world": world.name,
         "variant": job.variant,
         "seed": job.seed,
         **metrics.as_dict(),
+        "recoveries": len(metrics.recoveries),
         "reversing_s": reversing_s,
         "contacts_reversing": contacts_reversing,
         "wall_s": wall_s,
@@ -186,6 +203,10 @@ def summarise(rows: Sequence[dict[str, Any]]) -> list[RobustnessRow]:
                 outcomes=outcomes,
                 mean_reversing_s=float(np.mean([r["reversing_s"] for r in group])),
                 contacts_reversing=int(sum(r["contacts_reversing"] for r in group)),
+                worlds=len({r.get("world", scenario) for r in group}),
+                mean_stalls=float(np.mean([r["stalls"] for r in group])),
+                runs_with_stall=sum(r["stalls"] > 0 for r in group),
+                mean_recoveries=float(np.mean([r["recoveries"] for r in group])),
             )
         )
     return table
@@ -205,6 +226,9 @@ def markdown_table(table: Sequence[RobustnessRow]) -> str:
     reversing = any(r.contacts_reversing is not None for r in table)
     if reversing:
         lines = [lines[0] + " reversing: time, contacts |", lines[1] + " --- |"]
+    stalls = any(r.mean_stalls is not None for r in table)
+    if stalls:
+        lines = [lines[0] + " stalls (runs), recoveries |", lines[1] + " --- |"]
     for r in table:
         others = ", ".join(f"{k} {v}" for k, v in r.outcomes.items() if k != "reached")
         lines.append(
@@ -217,6 +241,12 @@ def markdown_table(table: Sequence[RobustnessRow]) -> str:
             + (
                 f" {fmt(r.mean_reversing_s, '.1f')} s, {fmt(r.contacts_reversing, 'd')} |"
                 if reversing
+                else ""
+            )
+            + (
+                f" {fmt(r.mean_stalls, '.2f')} ({fmt(r.runs_with_stall, 'd')}), "
+                f"{fmt(r.mean_recoveries, '.2f')} |"
+                if stalls
                 else ""
             )
         )
@@ -245,6 +275,16 @@ def sweep_jobs(
             )
     jobs: list[RobustnessJob] = []
     for name, config in configs.items():
+        suite = config.get(SUITE_KEY)
+        if suite is not None:  # every world of a generated suite, as generated (nominal)
+            spec = {k: v for k, v in suite.items()}
+            run_config = {k: v for k, v in config.items() if k != SUITE_KEY}
+            jobs.extend(
+                RobustnessJob(name, run_config, seed, "nominal", spec, index)
+                for index in range(int(spec["count"]))
+                for seed in range(seeds)
+            )
+            continue
         world = load_world(resolve_world(str(config["world"])))
         for variant in variants:
             if variant == "randomised" and not has_variants(world):
@@ -291,20 +331,51 @@ def run_sweep(
     return [runs, summary, report]
 
 
+SUITE_KEY = "_suite"
+"""The key under which a suite's config carries the suite's spec (its mapping)."""
+
+
 def scenario_configs(
-    scenarios: Sequence[str], overrides: Sequence[str]
+    scenarios: Sequence[str],
+    overrides: Sequence[str],
+    worlds: Sequence[str] = (),
+    suites: Sequence[str] = (),
 ) -> dict[str, dict[str, Any]]:
-    """Compose ``run`` with each scenario (an ``experiment`` name) and the same overrides."""
+    """Compose ``run`` for each scenario (an ``experiment`` name), each world (a name in
+    worlds/ or a world file's path; rows are labelled with the world's name) and each
+    generated suite (a conf/suite name or path), with the same overrides.
+
+    Raises:
+        HybridNavError: nothing to run, a world or suite file that does not validate, or two
+            rows with one label.
+    """
     from hybridnav.app.build import check_reacher_model
     from hybridnav.app.config import compose
+    from hybridnav.world.files import load_world, resolve_world
+    from hybridnav.world.floorplans import load_suite, spec_mapping
 
-    if not scenarios:
-        raise HybridNavError("--scenarios: give at least one experiment name")
-    configs = {}
-    for name in scenarios:
-        composed = compose("run", [f"experiment={name}", *overrides, "paths.output_dir=."])
+    if not (scenarios or worlds or suites):
+        raise HybridNavError(
+            "--scenarios: give at least one experiment name (or --worlds, or --suite)"
+        )
+    configs: dict[str, dict[str, Any]] = {}
+
+    def add(label: str, words: list[str], flag: str) -> dict[str, Any]:
+        if label in configs:
+            raise HybridNavError(f"{flag}: {label!r} comes twice; each row needs its own name")
+        composed = compose("run", [*words, *overrides, "paths.output_dir=."])
         check_reacher_model(composed)
         container = OmegaConf.to_container(composed, resolve=True)
         assert isinstance(container, dict)
-        configs[name] = {str(k): v for k, v in container.items()}
+        configs[label] = {str(k): v for k, v in container.items()}
+        return configs[label]
+
+    for name in scenarios:
+        add(name, [f"experiment={name}"], "--scenarios")
+    for name in worlds:
+        path = resolve_world(name)
+        add(load_world(path).name, [f"world={path}"], "--worlds")
+    for name in suites:
+        spec = load_suite(name)
+        add(spec.name, [], "--suite")[SUITE_KEY] = spec_mapping(spec)
     return configs

@@ -69,11 +69,12 @@ class EscalatingRecovery:
         return self.back_off()
 
     def turn(self, alpha_rad: float) -> RecoveryAction:
-        """Spin in place by ``alpha_rad`` (anticlockwise positive), timed at ``speed_mps``."""
+        """Spin in place by ``alpha_rad`` (anticlockwise positive), timed at ``speed_mps``;
+        unfused, since a disc turning in place cannot touch anything."""
         rate_rad_s = 2.0 * self.speed_mps / self.wheel_base_m
         side = math.copysign(self.speed_mps, alpha_rad)
         duration_ms = math.ceil(1000.0 * abs(alpha_rad) / rate_rad_s)
-        return RecoveryAction("turn", WheelSpeeds(-side, side), max(duration_ms, 1))
+        return RecoveryAction("turn", WheelSpeeds(-side, side), max(duration_ms, 1), unfused=True)
 
     def back_off(self) -> RecoveryAction:
         """Reverse ``back_off_m`` straight, then replan with the stalled spot marked."""

@@ -14,6 +14,9 @@ Layout (documented in docs/file-formats.md):
     /changes     (version 2) the timed changes applied, in order: t_ms (C,) int64 as
                  scheduled, applied_t_ms (C,) int64, action (C,) bytes, target (C,) bytes;
                  a version 1 file has none (its changes were applied at their times)
+    /recoveries  (version 3) the recovery behaviours run, in order: t_ms (R,) int64,
+                 behaviour (R,) bytes, duration_ms (R,) int64, count (R,) int64; each is
+                 also an event row (event ``recovery``); an older file has none
 """
 
 from __future__ import annotations
@@ -30,13 +33,13 @@ from hybridnav.errors import HybridNavError
 from hybridnav.io.hdf5 import append_rows, create_appendable, open_checked, read_attr, read_dataset
 from hybridnav.runtime.events import EVENT_NAMES
 from hybridnav.runtime.recorder import EventBlock
-from hybridnav.runtime.rules import AppliedChange, Plan
+from hybridnav.runtime.rules import AppliedChange, Plan, RecoveryRecord
 from hybridnav.runtime.scheduler import RunResult
 from hybridnav.world.files import world_from_text
 from hybridnav.world.model import World
 
 SCHEMA = "hybridnav.trajectory"
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 
 _EVENT_COLUMNS: dict[str, tuple[tuple[int, ...], Any, str]] = {
     "t_ms": ((), np.int64, "ms"),
@@ -88,6 +91,14 @@ def write_run(f: h5py.File, result: RunResult, world_attrs: Mapping[str, Any]) -
     for name in ("action", "target"):
         text = [getattr(c, name) for c in result.changes]
         changes.create_dataset(name, data=np.array(text, dtype="S") if text else np.zeros(0, "S1"))
+    recoveries = f.create_group("recoveries")
+    for name in ("t_ms", "duration_ms", "count"):
+        values = [getattr(r, name) for r in result.recoveries]
+        recoveries.create_dataset(name, data=np.array(values, dtype=np.int64))
+    names = [r.behaviour for r in result.recoveries]
+    recoveries.create_dataset(
+        "behaviour", data=np.array(names, dtype="S") if names else np.zeros(0, "S1")
+    )
     for key, value in world_attrs.items():
         f.attrs[key] = value
     f.attrs["outcome"] = result.outcome
@@ -95,18 +106,20 @@ def write_run(f: h5py.File, result: RunResult, world_attrs: Mapping[str, Any]) -
     f.attrs["checkpoints_reached"] = int(result.checkpoints_reached)
     f.attrs["contacts"] = int(result.contacts)
     f.attrs["path_length_m"] = float(result.path_length_m)
+    f.attrs["stalls"] = int(result.stalls)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
 class TrajectoryRecord:
-    """A trajectory file read back: its attributes, events, plans and applied changes (none
-    from a version 1 file)."""
+    """A trajectory file read back: its attributes, events, plans, applied changes (none
+    from a version 1 file) and recoveries (none from a file older than version 3)."""
 
     attrs: dict[str, Any]
     events: EventBlock
     plans: tuple[Plan, ...]
     path: str = "<memory>"
     changes: tuple[AppliedChange, ...] = ()
+    recoveries: tuple[RecoveryRecord, ...] = ()
 
     def world(self) -> World:
         """The world the run was in, rebuilt from the copy of its file stored in the record."""
@@ -153,8 +166,32 @@ def read_trajectory(path: str | Path) -> TrajectoryRecord:
             for i, t in enumerate(t_ms)
         )
         changes = _read_changes(f, path)
+        recoveries = _read_recoveries(f, path)
     return TrajectoryRecord(
-        attrs=attrs, events=EventBlock(**columns), plans=plans, path=str(path), changes=changes
+        attrs=attrs,
+        events=EventBlock(**columns),
+        plans=plans,
+        path=str(path),
+        changes=changes,
+        recoveries=recoveries,
+    )
+
+
+def _read_recoveries(f: h5py.File, path: str | Path) -> tuple[RecoveryRecord, ...]:
+    """The recoveries of a version 3 file (an older one has no ``/recoveries``)."""
+    if int(f.attrs["schema_version"]) < 3:
+        return ()
+    if "recoveries" not in f:
+        raise HybridNavError(f"{path}: group /recoveries is required")
+    g = f["recoveries"]
+    columns = [
+        read_dataset(g, name, path) for name in ("t_ms", "behaviour", "duration_ms", "count")
+    ]
+    if len({len(c) for c in columns}) != 1:
+        raise HybridNavError(f"{path}: /recoveries datasets have different lengths")
+    return tuple(
+        RecoveryRecord(int(t), b.decode(), int(d), int(n))
+        for t, b, d, n in zip(*columns, strict=True)
     )
 
 

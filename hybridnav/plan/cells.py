@@ -400,6 +400,65 @@ def keep_clear(
     return out
 
 
+def doorway_axes(world: World) -> list[tuple[FloatArray, FloatArray]]:
+    """Each open doorway's centre and unit normal (across the gap, the way through) [m]."""
+    axes = []
+    for door in world.doorways:
+        if not door.is_open:
+            continue
+        edges = np.diff(np.vstack([door.polygon_m, door.polygon_m[:1]]), axis=0)
+        along = edges[int(np.argmax(np.linalg.norm(edges, axis=1)))]
+        normal = np.array([-along[1], along[0]]) / np.linalg.norm(along)
+        axes.append((np.asarray(door.center_m, dtype=np.float64), normal))
+    return axes
+
+
+def through_doorways(
+    checkpoints: FloatArray,
+    start_m: FloatArray,
+    world: World,
+    ws: Workspace,
+    approach_m: float,
+) -> FloatArray:
+    """Send the robot straight through each doorway the plan crosses: an approach checkpoint
+    ``approach_m`` before the gap's centre on its normal and an exit one as far beyond,
+    in place of the checkpoints the plan had within ``approach_m`` of the centre.
+
+    A plan that turns in a doorway has the robot turn in the gap, where a jamb is a
+    robot's radius away: on generated floor plans most contacts were with jambs.  The pair
+    is used only where every leg it makes lies in F (from the start, in ``ws.reach``).
+    """
+    out = [np.asarray(p, dtype=np.float64) for p in checkpoints]
+    for centre, normal in doorway_axes(world):
+        points = [start_m, *out]
+        near = [i for i, p in enumerate(points) if np.linalg.norm(p - centre) <= approach_m]
+        near = [i for i in near if i > 0 and i < len(points) - 1]  # never the start or goal
+        crossing = None
+        for i in range(len(points) - 1):
+            a, b = points[i], points[i + 1]
+            side_a, side_b = np.dot(a - centre, normal), np.dot(b - centre, normal)
+            if side_a * side_b < 0 and np.linalg.norm((a + b) / 2 - centre) <= 2 * approach_m:
+                crossing = i
+                break
+        if near:
+            first, last = min(near), max(near)
+        elif crossing is not None:
+            first, last = crossing + 1, crossing
+        else:
+            continue
+        before, after = points[first - 1], points[last + 1]
+        way = normal if np.dot(after - before, normal) >= 0 else -normal
+        pair = np.vstack([centre - approach_m * way, centre + approach_m * way])
+        legs_a = np.vstack([before, pair])
+        legs_b = np.vstack([pair, after])
+        region = ws.reach if first == 1 else ws.free
+        first_leg = segments_visible(region, legs_a[:1], legs_b[:1])
+        if first_leg.all() and segments_visible(ws.free, legs_a[1:], legs_b[1:]).all():
+            points = [*points[:first], pair[0], pair[1], *points[last + 1 :]]
+            out = points[1:]
+    return np.array(out, dtype=np.float64).reshape(-1, 2)
+
+
 @planners.register("cells")
 class CellsPlanner:
     """Checkpoints through a vertical trapezoidal decomposition of the free space.
@@ -459,12 +518,16 @@ class CellsPlanner:
         margin_m: float = 0.01,
         merge_distance_m: float = 0.1,
         checkpoint_margin_m: float = 0.02,
+        doorway_approach_m: float = 0.06,
     ) -> None:
         self.robot_radius_m = check_number("planner.robot_radius_m", robot_radius_m, gt=0.0)
         self.margin_m = check_number("planner.margin_m", margin_m, ge=0.0)
         self.merge_distance_m = check_number("planner.merge_distance_m", merge_distance_m, ge=0.0)
         self.checkpoint_margin_m = check_number(
             "planner.checkpoint_margin_m", checkpoint_margin_m, ge=0.0
+        )
+        self.doorway_approach_m = check_number(
+            "planner.doorway_approach_m", doorway_approach_m, ge=0.0
         )
 
     def plan(self, world: World, start: Pose, goal_xy_m: FloatArray) -> Checkpoints:
@@ -514,7 +577,10 @@ class CellsPlanner:
         if self.merge_distance_m > 0.0:
             checkpoints, _ = merge_close(checkpoints, start_m, ws.free, self.merge_distance_m)
         checkpoints[-1] = goal
+        if self.doorway_approach_m > 0.0:
+            checkpoints = through_doorways(checkpoints, start_m, world, ws, self.doorway_approach_m)
         if self.checkpoint_margin_m > 0.0:
             growth_m = self.robot_radius_m + self.margin_m + self.checkpoint_margin_m
             checkpoints = keep_clear(checkpoints, start_m, ws, growth_m)
+        checkpoints[-1] = goal
         return checkpoints

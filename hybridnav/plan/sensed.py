@@ -20,6 +20,7 @@ import math
 from dataclasses import replace
 
 import numpy as np
+import numpy.typing as npt
 import shapely  # type: ignore[import-untyped, unused-ignore]
 
 from hybridnav.errors import check_number
@@ -50,6 +51,10 @@ def ir_points(
     directions = directions_body @ rotation.T
     distance = range_m * (1.0 - np.clip(ir / max_reading, 0.0, 1.0))
     return np.asarray(origins + distance[:, None] * directions, dtype=np.float64)
+
+
+_BUCKET = 8
+"""Marks are bucketed in blocks of this many cells a side, to skip clearing far from any."""
 
 
 @sensed_maps.register("none")
@@ -117,27 +122,36 @@ class SensedGrid:
         self._held: dict[tuple[int, int], int] = {}
         """stalled-spot cell -> the time it is held until [ms] (rays do not clear it)"""
         self._closed: set[str] = set()
-        """doorways found closed (replanned for once)"""
+        """doorways found closed (each asks for a replan once)"""
+        self._buckets: set[tuple[int, int]] = set()
+        """the blocks of _BUCKET x _BUCKET cells that hold (or held) a mark: where to clear"""
         self._robot: RobotSpec | None = None
         self._belief: World | None = None
+        self._known: dict[tuple[int, int], bool] = {}
+        """cell -> whether it lies within known_tolerance_m of a solid of _belief"""
         self._geometry: SolidGeometry | None = None
+        self._doors: list[tuple[Doorway, FloatArray]] = []
+        """_belief's open doorways, each with its gap's box grown by a cell"""
 
     def reset(self, robot: RobotSpec) -> None:
         """A new run: no marks; the sensors of ``robot``."""
         self._robot = robot
-        self._marks, self._held = {}, {}
-        self._closed: set[str] = set()
-        self._belief = self._geometry = None
+        self._marks, self._held, self._closed, self._buckets = {}, {}, set(), set()
+        self._belief = None
 
-    def _known(self, belief: World) -> SolidGeometry:
-        if belief is not self._belief:
-            self._belief, self._geometry = belief, solid_geometry(belief)
-        assert self._geometry is not None
-        return self._geometry
+    def _believe(self, belief: World) -> None:
+        """What the planner knows changed (or a run began): forget what was derived from it."""
+        r = self.resolution_m
+        self._belief, self._geometry, self._known = belief, solid_geometry(belief), {}
+        self._doors = [
+            (d, np.array([*(d.polygon_m.min(axis=0) - r), *(d.polygon_m.max(axis=0) + r)]))
+            for d in belief.doorways
+            if d.is_open
+        ]
 
-    def _cell(self, points_m: FloatArray) -> list[tuple[int, int]]:
+    def _cells(self, points_m: FloatArray) -> list[tuple[int, int]]:
         cells = np.floor(points_m / self.resolution_m).astype(np.int64)
-        return [(int(i), int(j)) for i, j in cells]
+        return list(map(tuple, cells.tolist()))
 
     def observe(self, belief: World, pose: Pose, ir: FloatArray, now_ms: int) -> bool:
         """Mark the hits the planner does not know of, clear the marks the rays pass through;
@@ -151,8 +165,12 @@ class SensedGrid:
         robot = self._robot
         assert robot is not None, "reset() first"
         hit = ir > self.detect_fraction * robot.ir_max_reading
-        if not self._marks and not hit.any():
+        any_hit = bool(hit.any())
+        near_marks = self._near_marks(pose)
+        if not any_hit and not near_marks:
             return False
+        if belief is not self._belief:
+            self._believe(belief)
         points = ir_points(
             pose,
             ir,
@@ -161,56 +179,82 @@ class SensedGrid:
             robot.ir_range_m,
             robot.ir_max_reading,
         )
-        if self._marks:
-            self._clear_along(pose, points, hit, now_ms)
-        if not hit.any():
+        if near_marks:
+            self._clear_along(pose, points, hit)
+        if not any_hit:
             return False
         points = points[hit]
-        points = points[clearance(points, self._known(belief)) > self.known_tolerance_m]
-        if not len(points):
+        cells = self._cells(points)
+        unknown = [c not in self._known for c in cells]
+        if any(unknown):
+            # each cell is tested against the known solids once per state of them
+            fresh = points[np.array(unknown)]
+            assert self._geometry is not None
+            near = clearance(fresh, self._geometry) <= self.known_tolerance_m
+            for cell, is_near in zip(self._cells(fresh), near.tolist(), strict=True):
+                self._known.setdefault(cell, is_near)
+        new = [k for k, cell in enumerate(cells) if not self._known[cell]]
+        if not new:
             return False
         keep_until = now_ms + self.forget_after_ms
-        for cell in self._cell(points):
+        for k in new:
+            cell = cells[k]
             self._marks[cell] = max(keep_until, self._marks.get(cell, 0))
-        return any(
-            door.is_open and door.name not in self._closed and self._in_doorway(door, points)
-            for door in belief.doorways
-        )
+            self._buckets.add((cell[0] // _BUCKET, cell[1] // _BUCKET))
+        return self._found_closed(points[new])
 
-    def _in_doorway(self, door: Doorway, points_m: FloatArray) -> bool:
-        """Whether any point lies within a cell of the doorway's gap; remembered if so."""
-        gap = shapely.Polygon(door.polygon_m).buffer(self.resolution_m)
-        if not shapely.intersects_xy(gap, points_m[:, 0], points_m[:, 1]).any():
+    def _near_marks(self, pose: Pose) -> bool:
+        """Whether a mark may lie within the IR range of the robot at ``pose``."""
+        if not self._marks:
             return False
-        self._closed.add(door.name)
-        return True
+        span = self.resolution_m * _BUCKET
+        bx, by = int(pose.x_m // span), int(pose.y_m // span)
+        buckets = self._buckets
+        return any((bx + i, by + j) in buckets for i in (-1, 0, 1) for j in (-1, 0, 1))
 
-    def _clear_along(self, pose: Pose, ends: FloatArray, hit: FloatArray, now_ms: int) -> None:
+    def _found_closed(self, points_m: FloatArray) -> bool:
+        """Whether a point lies within a cell of an open doorway's gap not found closed yet;
+        such a doorway is remembered."""
+        found = False
+        for door, box in self._doors:
+            if door.name in self._closed:
+                continue
+            near = (points_m >= box[:2]).all(axis=1) & (points_m <= box[2:]).all(axis=1)
+            if not near.any():
+                continue
+            gap = shapely.Polygon(door.polygon_m).buffer(self.resolution_m)
+            if shapely.intersects_xy(gap, points_m[near, 0], points_m[near, 1]).any():
+                self._closed.add(door.name)
+                found = True
+        return found
+
+    def _clear_along(self, pose: Pose, ends: FloatArray, hit: npt.NDArray[np.bool_]) -> None:
         """Unmark the cells the rays crossed short of what they hit (free, as seen now)."""
         robot = self._robot
         assert robot is not None
         c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
         rotation = np.array([[c, -s], [s, c]])
         origins = robot.ir_origins_body_m @ rotation.T + pose.xy_m
-        # samples every half cell, stopping a cell short of the hit
+        directions = robot.ir_directions_body @ rotation.T
+        # samples every quarter cell (a diagonal ray clips cell corners), stopping a cell
+        # short of the hit
         length = np.linalg.norm(ends - origins, axis=1) - np.where(hit, self.resolution_m, 0.0)
-        fractions = np.arange(0.0, 1.0, 0.5 * self.resolution_m / robot.ir_range_m)
-        along = fractions[None, :] * robot.ir_range_m
-        inside = along < length[:, None]
-        unit = (ends - origins) / np.maximum(np.linalg.norm(ends - origins, axis=1), 1e-12)[:, None]
-        samples = origins[:, None, :] + along[..., None] * unit[:, None, :]
-        for cell in set(self._cell(samples[inside])):
+        along = np.arange(0.0, robot.ir_range_m, 0.25 * self.resolution_m)
+        inside = along[None, :] < length[:, None]
+        samples = origins[:, None, :] + along[None, :, None] * directions[:, None, :]
+        for cell in set(self._cells(samples[inside])):
             self._marks.pop(cell, None)
 
     def mark(self, points_m: FloatArray, now_ms: int) -> None:
         """Mark ``points_m`` solid for ``stall_hold_ms``."""
-        for cell in self._cell(np.asarray(points_m, dtype=np.float64).reshape(-1, 2)):
+        for cell in self._cells(np.asarray(points_m, dtype=np.float64).reshape(-1, 2)):
             self._held[cell] = max(now_ms + self.stall_hold_ms, self._held.get(cell, 0))
 
     def marked_cells(self, now_ms: int) -> list[tuple[int, int]]:
         """The cells marked at ``now_ms``, sensed or held (those forgotten are dropped)."""
         self._marks = {cell: t for cell, t in self._marks.items() if t >= now_ms}
         self._held = {cell: t for cell, t in self._held.items() if t >= now_ms}
+        self._buckets = {(i // _BUCKET, j // _BUCKET) for i, j in self._marks}
         return sorted(self._marks.keys() | self._held.keys())
 
     def known_world(self, belief: World, now_ms: int) -> World:

@@ -42,6 +42,7 @@ from hybridnav.plots.style import (
     CONTACT_COLOR,
     FIGURE_FORMATS,
     PATH_COLOR,
+    RECOVERY_COLOR,
     ROBOT_COLOR,
     ROBOT_EDGE_COLOR,
     ROBOT_FACE_COLOR,
@@ -54,6 +55,7 @@ from hybridnav.plots.style import (
     write_figure,
 )
 from hybridnav.plots.world import draw_world
+from hybridnav.runtime.events import EventKind
 
 if TYPE_CHECKING:
     from matplotlib.artist import Artist
@@ -144,6 +146,20 @@ def _draw_contacts(ax: Axes, record: TrajectoryRecord) -> bool:
     return True
 
 
+def _draw_recoveries(ax: Axes, record: TrajectoryRecord) -> bool:
+    """A diamond where each recovery behaviour started, labelled with its name."""
+    rows = np.flatnonzero(np.asarray(record.events.event) == EventKind.RECOVERY)
+    if len(rows) == 0:
+        return False
+    xy = np.asarray(record.events.pose)[rows, :2]
+    ax.plot(xy[:, 0], xy[:, 1], "D", color=RECOVERY_COLOR, markersize=4, zorder=8,
+            gid="recoveries")  # fmt: skip
+    for point, recovery in zip(xy, record.recoveries, strict=False):
+        ax.annotate(recovery.behaviour.replace("_", " "), point, xytext=(3, 3),
+                    textcoords="offset points", fontsize=6, color=RECOVERY_COLOR)  # fmt: skip
+    return True
+
+
 def _legend_handles(
     record: TrajectoryRecord,
     world: World,
@@ -153,6 +169,7 @@ def _legend_handles(
     has_track: bool,
     has_contacts: bool,
     closed_door_label: str | None,
+    has_recoveries: bool = False,
 ) -> list[Artist]:
     """Proxy artists for what was drawn, nothing more."""
 
@@ -203,6 +220,8 @@ def _legend_handles(
     handles.append(marker("goal", marker="*", markersize=10, color="gold", markeredgecolor="black"))
     if has_contacts:
         handles.append(marker("contact", marker="x", color=CONTACT_COLOR, markeredgewidth=1.2))
+    if has_recoveries:
+        handles.append(marker("recovery (stalled)", marker="D", markersize=4, color=RECOVERY_COLOR))
     if closed_door_label is not None:
         handles.append(
             Line2D([], [], color=CLOSED_DURING_RUN_COLOR, linewidth=3.0, label=closed_door_label)
@@ -283,7 +302,7 @@ def _draw_run(
     closed_label = _draw_closed_doors(ax, world, end_world, t_end_ms)
     marks = derived.checkpoint_marks(record).without(np.asarray(world.goal_m, dtype=float))
     _draw_checkpoints(ax, marks)
-    has_contacts = False
+    has_contacts = has_recoveries = False
     if track is not None:
         radius_m = derived.robot_radius_m(record)
         times_ms = derived.footprint_times_ms(track, float(footprint_interval_ms))
@@ -294,6 +313,7 @@ def _draw_run(
         _draw_footprints(ax, track.pose_at(times_ms), radius_m)
         _draw_moving(ax, end_world, times_ms)
         has_contacts = _draw_contacts(ax, record)
+        has_recoveries = _draw_recoveries(ax, record)
     else:
         for moving in end_world.moving_obstacles:
             ax.add_patch(moving_path_patch(moving))
@@ -308,6 +328,7 @@ def _draw_run(
         has_track=track is not None,
         has_contacts=has_contacts,
         closed_door_label=closed_label,
+        has_recoveries=has_recoveries,
     )
 
 

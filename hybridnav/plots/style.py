@@ -59,6 +59,7 @@ PATH_COLOR = "0.15"
 MOVING_CMAP = "Purples"
 CLOSED_DURING_RUN_COLOR = "tab:orange"
 CONTACT_COLOR = "tab:red"
+RECOVERY_COLOR = "tab:orange"
 ACTIVE_COLOR = "tab:blue"
 
 

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hybridnav.runtime.rules import REACHED, AppliedChange, solids_differ
+from hybridnav.runtime.rules import REACHED, AppliedChange, RecoveryRecord, solids_differ
 from hybridnav.runtime.scheduler import RunResult
 from hybridnav.signals import FloatArray
 from hybridnav.world.geometry import (
@@ -60,6 +60,9 @@ class RunMetrics:
         contact_surfaces: what each contact was with, in order (the surface nearest the
             robot when it began, e.g. ``walls[3], a jamb of doorway 'lower'``); not in
             :meth:`as_dict` either.
+        stalls: how often the robot stalled (stayed put for ``runtime.stall_ms``); None when
+            not measured, in a document from before it was.
+        recoveries: the recovery behaviours run, in order (not in :meth:`as_dict`).
     """
 
     outcome: str
@@ -77,6 +80,8 @@ class RunMetrics:
     shortest_path_final_m: float | None = None
     changes: tuple[AppliedChange, ...] = ()
     contact_surfaces: tuple[str, ...] = ()
+    stalls: int | None = None
+    recoveries: tuple[RecoveryRecord, ...] = ()
 
     @property
     def reached(self) -> bool:
@@ -92,7 +97,7 @@ class RunMetrics:
         return doc
 
 
-_LISTS = ("changes", "contact_surfaces")
+_LISTS = ("changes", "contact_surfaces", "recoveries")
 
 
 def _nearest_surface(world: World, t_ms: int, xy_m: FloatArray) -> str:
@@ -238,4 +243,6 @@ def run_metrics(
             if contact is None
             else contact_surfaces(as_applied(world, result.changes), t_ms, xy_m, contact)
         ),
+        stalls=result.stalls,
+        recoveries=result.recoveries,
     )

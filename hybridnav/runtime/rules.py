@@ -468,10 +468,17 @@ class RunRules:
     def plan(self, pose: Pose, now_ms: int, reason: str) -> Checkpoints:
         """Ask the planner from ``pose``; a changed plan starts at its first checkpoint.
 
+        It plans on :meth:`planning_world`, and on :attr:`belief` alone if that finds no way.
         An empty plan (no way to the goal) ends the run as ``unreachable``.
         """
         planned = self.planner.plan(self.planning_world(now_ms), pose, self.world.goal_m)
         checkpoints = np.asarray(planned, dtype=np.float64).reshape(-1, 2)
+        if not len(checkpoints) and self.sensed_map is not None:
+            # what was sensed is a hint, never a wall: marks can shut the robot in (a
+            # stalled spot, a moving thing seen in a doorway); the goal is unreachable only
+            # if the world as told says so
+            planned = self.planner.plan(self.belief, pose, self.world.goal_m)
+            checkpoints = np.asarray(planned, dtype=np.float64).reshape(-1, 2)
         unchanged = bool(self.plans) and np.array_equal(self.plans[-1].checkpoints_m, checkpoints)
         self.plans.append(Plan(now_ms, checkpoints, reason))
         if not len(checkpoints):

@@ -159,7 +159,7 @@ class RuntimeRun:
     """One run of a :class:`Runtime`: its event queue, its modules' commands and its rules."""
 
     __slots__ = (
-        "_avoid", "_avoid_ms", "_fuse", "_keep", "_observe", "_reach_ms", "c_o", "c_p", "last_reach_pose", "motor",
+        "_avoid", "_avoid_ms", "_fuse", "_keep", "_observe", "_reach_ms", "_unfused_until_ms", "c_o", "c_p", "last_reach_pose", "motor",
         "now_ms", "obs", "outcome", "queue", "recorder", "rules", "runtime",
     )  # fmt: skip
 
@@ -186,6 +186,8 @@ class RuntimeRun:
         self._avoid_ms = runtime.settings.avoid_period_ms
         self._reach_ms = runtime.settings.reach_period_ms
         self._observe = self.rules.observe if runtime.sensed_map is not None else None
+        self._unfused_until_ms = 0
+        """a recovery's own command drives the motors, unfused, until then"""
         self.last_reach_pose: Pose | None = None
         self.now_ms = 0
         self.outcome: str | None = None
@@ -258,14 +260,16 @@ class RuntimeRun:
         if kind == EventKind.AVOID:
             obs = self.obs
             self.c_o = self._avoid(obs.ir, self.c_p)
-            self.motor = self._fuse(self.c_p, self.c_o)
+            if now_ms >= self._unfused_until_ms:
+                self.motor = self._fuse(self.c_p, self.c_o)
             self.queue.push(now_ms + self._avoid_ms, EventKind.AVOID)
             if self._observe is not None and self._observe(obs.pose, obs.ir, now_ms):
                 self.queue.push(now_ms, EventKind.PLANNER, PLAN_SENSED)
         elif kind == EventKind.REACH:
-            next_ms = self._reach(now_ms)
-            self.motor = self._fuse(self.c_p, self.c_o)
-            self.queue.push(next_ms, EventKind.REACH)
+            tick_ms = self._reach(now_ms)
+            if now_ms >= self._unfused_until_ms:
+                self.motor = self._fuse(self.c_p, self.c_o)
+            self.queue.push(tick_ms, EventKind.REACH)
         elif kind == EventKind.PLANNER:
             # a new plan starts from the current pose; the reacher takes it at its next tick
             if not len(self.rules.plan(self.obs.pose, now_ms, str(payload))):
@@ -310,6 +314,9 @@ class RuntimeRun:
         self.rules.recovering(stall, action.behaviour, end_ms - now_ms)
         self.c_p = action.command
         self.motor = self._fuse(self.c_p, self.c_o)
+        if action.unfused:
+            self.motor = action.command
+            self._unfused_until_ms = end_ms
         self._record(EventKind.RECOVERY)
         if action.replan:
             reach_m = self.runtime.robot.radius_m + self.runtime.settings.stall_distance_m

@@ -160,8 +160,10 @@ def _walls(readers: list[FieldReader], reflectance: float) -> tuple[Wall, ...]:
         if found is None:
             walls.append(_wall(r, reflectance))
             continue
-        form, *values = found
-        plain[form].append((i, *values, float(r.data.get("ir_reflectance", reflectance))))
+        form, first, second, third = found
+        plain[form].append(
+            (i, first, second, third, float(r.data.get("ir_reflectance", reflectance)))
+        )
         walls.append(None)
     for form, rows in plain.items():
         if not rows:

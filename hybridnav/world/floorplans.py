@@ -2,18 +2,30 @@
 
 World ``index`` of a suite is drawn from ``np.random.default_rng([seed, index])`` alone, so it
 is the same whatever ``count`` is, and a suite of 200 worlds is a config (``conf/suite/``),
-not 200 committed files.  A world holds rooms of varying sizes, doorways of varying width,
-known furniture, unforeseen static obstacles on or near the route a planner would take,
-discs circling inside rooms, and perhaps a timed doorway closing that leaves another route.
+not 200 committed files.  The rules every generated world keeps (:class:`FloorPlanSpec`
+names the distances):
 
-Every rule below is checked on the drawn geometry before a world is returned; a draw that
-breaks one is drawn again from the same generator (so the world stays a function of
-``(seed, index)``), and a spec too tight to satisfy fails with a one-line error instead of
-ever yielding an invalid world.  Passability is judged as the cells planner judges it: on
-the free space of a disc of ``robot_radius_m + clearance_margin_m`` (the bounds shrunk by
-it minus the solids grown by it, mitred), in which start, goal and both sides of every
-doorway must lie in one connected part.  This module may not import the planner (the
-layers in pyproject.toml), so it builds that region with shapely itself.
+* a grid of rooms, a column sharing a width and a row a height; doorways on a random
+  spanning tree of the grid plus extra ones (loops), each wider than the robot's diameter
+  plus both margins and away from the room corners; walls split around each doorway gap;
+* start and goal in opposite corner rooms, clear of every solid; the fixed checkpoints are
+  the doorway centres of the room graph's shortest route start -> doorways -> goal;
+* known furniture off the doorways, and unknown obstacles with their centres on or near
+  that route, away from the start, the goal and the doorway centres;
+* with every static solid present, start, goal and both sides of every doorway lie in one
+  connected part of the free space F of the cells planner (the bounds shrunk by
+  ``robot_radius_m + clearance_margin_m``, minus the solids grown by it, mitred): every
+  room stays passable and the route has a way round each unforeseen obstacle;
+* moving discs circle inside one room each, the annulus they sweep clear of every static
+  solid and away from the start and the goal;
+* a timed closing of a route doorway only where start, goal and both of its sides stay
+  connected with it closed: the alternative route.
+
+A draw that breaks a rule is drawn again from the same generator (so the world stays a
+function of ``(seed, index)``); a spec too tight to satisfy fails with a one-line error
+after ``max_attempts`` draws instead of ever yielding an invalid world.  This module may not
+import the planner (the layers in pyproject.toml), so it builds F with shapely itself, as
+``hybridnav.plan.workspace`` does.
 """
 
 from __future__ import annotations
@@ -174,12 +186,13 @@ def _read(r: FieldReader, key: str, default: Any) -> Any:
     if key == "name":
         return r.string(key, default)
     kind, low, high = _KINDS[key]
-    single = _is_int if kind.startswith("int") else _is_float
-    what = "an integer" if kind.startswith("int") else "a number"
+    integral = kind.startswith("int")
+    single = _is_int if integral else _is_float
     within = f"in [{show(low)}, {show(high)}]"
     if kind in ("int", "float"):
-        value = r._get(key, default, f"{what} {within}", lambda v: single(v) and low <= v <= high)
-        return int(value) if kind == "int" else float(value)
+        what = f"{'an integer' if integral else 'a number'} {within}"
+        value = r._get(key, default, what, lambda v: single(v) and low <= v <= high)
+        return int(value) if integral else float(value)
 
     def ok(v: Any) -> bool:
         return (
@@ -189,8 +202,9 @@ def _read(r: FieldReader, key: str, default: Any) -> Any:
             and v[0] <= v[1]
         )
 
-    value = r._get(key, default, f"a range [low, high] of 2 {what}s {within}, low <= high", ok)
-    cast = int if kind == "ints" else float
+    what = f"a range [low, high] of 2 {'integers' if integral else 'numbers'} {within}"
+    value = r._get(key, default, f"{what}, low <= high", ok)
+    cast = int if integral else float
     return (cast(value[0]), cast(value[1]))
 
 
@@ -212,35 +226,56 @@ def spec_from_mapping(data: Any, source: str) -> FloorPlanSpec:
 
 
 def _check_together(s: FloorPlanSpec, source: str) -> None:
-    """The rules that tie fields together: a door passable, rooms big enough for it."""
-
-    def fail(key: str, message: str) -> None:
-        raise HybridNavError(f"{source}: {key}: {message}")
-
+    """The rules that tie fields together: a doorway passable, a room big enough for its
+    doorways and for a start clear of its walls, a closing time on a tick."""
     narrowest = round(2 * s.growth_m + DOOR_SLACK_M, 6)
-    if s.door_width_m[0] < narrowest:
-        fail(
+    room = round(s.door_width_m[1] + 2 * s.door_corner_clearance_m, 6)
+    inside = s.room_size_m[0] - s.wall_thickness_m
+    rules = (
+        (
+            s.door_width_m[0] < narrowest,
             "door_width_m",
             f"expected a low end >= {show(narrowest)} m (2 * (robot_radius_m + "
             f"clearance_margin_m) + {DOOR_SLACK_M}), got {show(list(s.door_width_m))}",
-        )
-    if s.door_corner_clearance_m < s.wall_thickness_m / 2:
-        fail("door_corner_clearance_m", f"expected >= wall_thickness_m / 2, got {show(s.door_corner_clearance_m)}")  # fmt: skip
-    room = s.door_width_m[1] + 2 * s.door_corner_clearance_m
-    if s.room_size_m[0] < room:
-        fail(
+        ),
+        (
+            s.door_corner_clearance_m < s.wall_thickness_m / 2,
+            "door_corner_clearance_m",
+            f"expected >= wall_thickness_m / 2, got {show(s.door_corner_clearance_m)}",
+        ),
+        (
+            s.room_size_m[0] < room,
             "room_size_m",
-            f"expected a low end >= {show(round(room, 6))} m (door_width_m's high end plus "
-            f"2 * door_corner_clearance_m), got {show(list(s.room_size_m))}",
-        )
-    if s.start_goal_clearance_m <= s.robot_radius_m:
-        fail("start_goal_clearance_m", f"expected > robot_radius_m ({show(s.robot_radius_m)}), got {show(s.start_goal_clearance_m)}")  # fmt: skip
-    if s.room_size_m[0] - s.wall_thickness_m <= 2 * s.start_goal_clearance_m:
-        fail("start_goal_clearance_m", f"expected < half a room's inside (room_size_m low end minus wall_thickness_m), got {show(s.start_goal_clearance_m)}")  # fmt: skip
-    if s.rows[0] * s.cols[0] < 2:
-        fail("rows", "expected at least two rooms (rows and cols low ends both 1)")
-    if not _closing_ticks(s):
-        fail("closing_time_s", f"expected a window holding a multiple of {CHANGE_PERIOD_MS} ms, got {show(list(s.closing_time_s))}")  # fmt: skip
+            f"expected a low end >= {show(room)} m (door_width_m's high end plus 2 * "
+            f"door_corner_clearance_m), got {show(list(s.room_size_m))}",
+        ),
+        (
+            s.start_goal_clearance_m <= s.robot_radius_m,
+            "start_goal_clearance_m",
+            f"expected > robot_radius_m ({show(s.robot_radius_m)}), "
+            f"got {show(s.start_goal_clearance_m)}",
+        ),
+        (
+            inside <= 2 * s.start_goal_clearance_m,
+            "start_goal_clearance_m",
+            "expected < half the inside of the smallest room (room_size_m's low end less "
+            f"wall_thickness_m), got {show(s.start_goal_clearance_m)}",
+        ),
+        (
+            s.rows[0] * s.cols[0] < 2,
+            "rows",
+            "expected at least two rooms (rows' and cols' low ends are both 1)",
+        ),
+        (
+            not _closing_ticks(s),
+            "closing_time_s",
+            f"expected a window holding a multiple of {CHANGE_PERIOD_MS} ms, "
+            f"got {show(list(s.closing_time_s))}",
+        ),
+    )
+    for broken, key, message in rules:
+        if broken:
+            raise HybridNavError(f"{source}: {key}: {message}")
 
 
 def _closing_ticks(s: FloorPlanSpec) -> range:
@@ -297,6 +332,7 @@ class _Solid:
         return float(shapely.distance(self.core, other)) - self.radius_m
 
     def gap_to_m(self, other: _Solid) -> float:
+        """Distance between two drawn solids [m] (negative: they overlap)."""
         return other.gap_m(self.core) - self.radius_m
 
     def grown(self, growth_m: float) -> Any:
@@ -334,10 +370,6 @@ class _Door:
         """The middle of the gap, where the route (and a fixed checkpoint) crosses it."""
         x = (self.from_m[0] + self.to_m[0]) / 2
         return (round(x, 5), round((self.from_m[1] + self.to_m[1]) / 2, 5))
-
-    @property
-    def width_m(self) -> float:
-        return math.dist(self.from_m, self.to_m)
 
 
 @dataclass(slots=True, eq=False)
@@ -842,7 +874,8 @@ def floor_plan_text(spec: FloorPlanSpec, index: int) -> str:
     item of a list per line), under a comment saying where it came from."""
     data = floor_plan_data(spec, index)
     lines = [
-        f"# {data['name']}: world {index} of the floor-plan suite {spec.name!r} (seed {spec.seed}),",
+        f"# {data['name']}: world {index} of the floor-plan suite {spec.name!r} "
+        f"(seed {spec.seed}),",
         "# written by `hnav worlds generate`; see docs/worlds.md for the format.",
     ]
     for key, value in data.items():

@@ -95,7 +95,10 @@ class CircularPath:
     def angle_rad(self, t_ms: float | FloatArray) -> float | FloatArray:
         """Angle on the circle at time ``t_ms`` (anticlockwise positive)."""
         sign = 1.0 if self.anticlockwise else -1.0
-        return self.phase_rad + sign * self.angular_speed_rad_s * np.asarray(t_ms) / 1000.0
+        angle: float | FloatArray = (
+            self.phase_rad + sign * self.angular_speed_rad_s * np.asarray(t_ms) / 1000.0
+        )
+        return angle
 
     def position_m(self, t_ms: float | FloatArray) -> FloatArray:
         """Position ``(2,)`` (or ``(T, 2)`` for an array of times) [m] at ``t_ms``."""

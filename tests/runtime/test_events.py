@@ -15,8 +15,9 @@ def drain(queue: EventQueue) -> list[Event]:
 
 
 def test_kinds_run_world_planner_reach_avoid() -> None:
-    assert [int(k) for k in EventKind] == [0, 1, 2, 3]
-    assert EVENT_NAMES == ["world", "planner", "reach", "avoid"]
+    # the codes are stored in trajectory files: a new kind only ever comes last
+    assert [int(k) for k in EventKind] == [0, 1, 2, 3, 4]
+    assert EVENT_NAMES == ["world", "planner", "reach", "avoid", "recovery"]
     assert EventKind.WORLD < EventKind.PLANNER < EventKind.REACH < EventKind.AVOID
 
 

@@ -29,6 +29,14 @@ class RobustnessRow:
     """Simulated time per run the fused command drove backwards (None: not measured)."""
     contacts_reversing: int | None = None
     """Contacts, over every run, that began while it did."""
+    worlds: int | None = None
+    """Distinct worlds among the runs (a generated suite's rows cover many)."""
+    mean_stalls: float | None = None
+    """Stalls per run (``runtime.stall_ms`` without moving ``runtime.stall_distance_m``)."""
+    runs_with_stall: int | None = None
+    """Runs that stalled at least once."""
+    mean_recoveries: float | None = None
+    """Recovery behaviours run per run."""
 
 
 @dataclass(frozen=True, slots=True)
