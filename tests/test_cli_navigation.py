@@ -9,6 +9,8 @@ from pathlib import Path
 import pytest
 from cli_helpers import hnav
 
+ROOT = Path(__file__).resolve().parents[1]
+
 
 def test_plan_prints_the_papers_three_checkpoints_and_draws_them(tmp_path: Path) -> None:
     result = hnav("plan", "world=three_rooms", "draw=plan.png", cwd=tmp_path)
@@ -111,3 +113,34 @@ def test_robustness_writes_its_table(tmp_path: Path) -> None:
     assert "| plain_three_rooms | nominal | 2 |" in table
     doc = json.loads((tmp_path / "rb" / "robustness.json").read_text())
     assert len(doc["table"]) == 3
+
+
+def test_robustness_on_the_ci_sized_generated_suite(tmp_path: Path) -> None:
+    """The suite's first 10 worlds, as the cheap reacher drives them: one row for the suite."""
+    result = hnav(
+        "robustness", "--suite", "floorplans_ci", "--seeds", "1", "reacher=classic",
+        "--out", "suite", cwd=tmp_path,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    runs = [
+        json.loads(line) for line in (tmp_path / "suite" / "runs.jsonl").read_text().splitlines()
+    ]
+    assert sorted(r["world"] for r in runs) == [f"floorplans-{i:03d}" for i in range(10)]
+    (row,) = json.loads((tmp_path / "suite" / "robustness.json").read_text())["table"]
+    assert (row["scenario"], row["worlds"], row["runs"]) == ("floorplans", 10, 10)
+    assert row["success_rate"] >= 0.9, runs
+
+
+def test_robustness_on_a_world_file_labels_its_rows_by_the_world(tmp_path: Path) -> None:
+    world = tmp_path / "mine.yaml"
+    world.write_text(
+        (ROOT / "worlds" / "three_rooms.yaml")
+        .read_text()
+        .replace("name: three_rooms", "name: mine")
+    )
+    result = hnav(
+        "robustness", "--worlds", str(world), "--seeds", "1", "reacher=classic",
+        "--out", "rb", cwd=tmp_path,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "| mine | nominal | 1 |" in (tmp_path / "rb" / "robustness.md").read_text()

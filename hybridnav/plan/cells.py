@@ -368,8 +368,8 @@ def keep_clear(
 
     Line of sight puts a checkpoint where the route must turn, which is a vertex of F: a
     grown jamb's or corner's, exactly ``robot_radius_m + margin_m`` from the solid; a robot
-    that turns there cuts it.  Candidates lie on rings around the checkpoint out to the
-    shortfall; one is taken only if the legs from the checkpoint before (the start for the
+    that turns there cuts it.  Candidates lie on rings around the checkpoint out to sqrt(2)
+    times the shortfall; one is taken only if the legs from the checkpoint before (the start for the
     first, in ``ws.reach``) and to the one after stay in F, so the plan stays valid.  The goal
     never moves.
     """
@@ -381,7 +381,9 @@ def keep_clear(
         gap = float(clearance(point.reshape(1, 2), ws.geometry)[0])
         if gap >= clearance_m:
             continue
-        radii = (clearance_m - gap) * np.arange(1, _RING_STEPS + 1) / _RING_STEPS
+        # out to sqrt(2) x the shortfall: in a corner the way out is the diagonal
+        reach_m = math.sqrt(2.0) * (clearance_m - gap)
+        radii = reach_m * np.arange(1, _RING_STEPS + 1) / _RING_STEPS
         candidates = (point + radii[:, None, None] * ring[None, :, :]).reshape(-1, 2)
         prev = start_m if i == 0 else out[i - 1]
         region = ws.reach if i == 0 else ws.free

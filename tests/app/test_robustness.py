@@ -59,13 +59,13 @@ def test_summary_counts_and_means() -> None:
     rows = [
         {"scenario": "s", "variant": "nominal", "outcome": "reached", "contacts": 0,
          "path_ratio": 1.1, "min_clearance_m": 0.01, "time_to_goal_s": 20.0, "replans": 0,
-         "reversing_s": 0.0, "contacts_reversing": 0},
+         "reversing_s": 0.0, "contacts_reversing": 0, "stalls": 0, "recoveries": 0},
         {"scenario": "s", "variant": "nominal", "outcome": "reached", "contacts": 2,
          "path_ratio": 1.3, "min_clearance_m": 0.0, "time_to_goal_s": 30.0, "replans": 1,
-         "reversing_s": 1.5, "contacts_reversing": 1},
+         "reversing_s": 1.5, "contacts_reversing": 1, "stalls": 1, "recoveries": 1},
         {"scenario": "s", "variant": "nominal", "outcome": "timeout", "contacts": 1,
          "path_ratio": None, "min_clearance_m": 0.0, "time_to_goal_s": None, "replans": 3,
-         "reversing_s": 4.5, "contacts_reversing": 1},
+         "reversing_s": 4.5, "contacts_reversing": 1, "stalls": 5, "recoveries": 4},
     ]  # fmt: skip
     (row,) = summarise(rows)
     assert row.runs == 3
@@ -78,8 +78,41 @@ def test_summary_counts_and_means() -> None:
     assert (row.mean_reversing_s, row.contacts_reversing) == (pytest.approx(2.0), 2)
     assert "67 % (timeout 1)" in markdown_table([row])
     assert "| 2.0 s, 2 |" in markdown_table([row])
+    assert (row.mean_stalls, row.runs_with_stall, row.mean_recoveries) == (2.0, 2, 5 / 3)
+    assert row.worlds == 1
+    assert "| 2.00 (2), 1.67 |" in markdown_table([row])
 
 
 def test_unknown_variant_is_an_error() -> None:
     with pytest.raises(HybridNavError, match="variants: unknown variant 'wild'"):
         sweep_jobs({"s": {"world": "three_rooms"}}, 2, ["wild"])
+
+
+def test_a_world_file_row_is_labelled_with_the_worlds_name(tmp_path) -> None:
+    from hybridnav.app.robustness import scenario_configs
+
+    path = resolve_world("three_rooms_u_trap")
+    configs = scenario_configs([], [], worlds=[str(path)])
+    assert list(configs) == ["three_rooms_u_trap"]
+    assert configs["three_rooms_u_trap"]["world"] == str(path)
+    with pytest.raises(HybridNavError, match="--worlds: 'three_rooms_u_trap' comes twice"):
+        scenario_configs([], [], worlds=[str(path), "three_rooms_u_trap"])
+
+
+def test_a_suite_runs_each_of_its_worlds_per_seed() -> None:
+    from hybridnav.app.robustness import SUITE_KEY, job_world, scenario_configs
+
+    configs = scenario_configs([], [], suites=["floorplans_ci"])
+    assert SUITE_KEY in configs["floorplans"]
+    jobs = sweep_jobs(configs, 2, ["nominal", "randomised"])
+    assert len(jobs) == 10 * 2  # the suite is random already: nominal only
+    assert {j.variant for j in jobs} == {"nominal"}
+    names = {job_world(j, world("three_rooms")).name for j in jobs[:4]}
+    assert names == {"floorplans-000", "floorplans-001"}
+
+
+def test_an_unknown_suite_is_one_line_naming_the_shipped_ones() -> None:
+    from hybridnav.app.robustness import scenario_configs
+
+    with pytest.raises(HybridNavError, match=r"floorplan: unknown suite.*floorplans"):
+        scenario_configs([], [], suites=["floorplan"])
