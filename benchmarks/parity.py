@@ -241,6 +241,8 @@ def recorded_run(
         built.fusion,
         built.robot,
         built.settings,
+        built.sensed_map,
+        built.recovery,
     )
     (rng,) = seed_generators(seed, 1)
     try:

@@ -115,7 +115,7 @@ def test_run_bad_input_is_one_line_and_exit_2(tmp_path: Path, override: str, mes
 def test_run_writes_a_trajectory_and_prints_its_path(tmp_path: Path) -> None:
     result = hnav("run", "world=three_rooms", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
-    assert result.stdout.startswith("reached: 3 checkpoint(s)")
+    assert result.stdout.startswith("reached: 5 checkpoint(s)")  # in and out of each doorway
     lines = result.stdout.strip().splitlines()[-2:]
     written = [Path(line.removeprefix("wrote ")) for line in lines]
     assert [p.name for p in written] == ["trajectory.h5", "metrics.json"]

@@ -13,7 +13,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_plan_prints_the_papers_three_checkpoints_and_draws_them(tmp_path: Path) -> None:
-    result = hnav("plan", "world=three_rooms", "draw=plan.png", cwd=tmp_path)
+    paper = ("planner.checkpoint_margin_m=0", "planner.doorway_approach_m=0",
+             "planner.portal_points=midpoint")  # fmt: skip
+    result = hnav("plan", "world=three_rooms", *paper, "draw=plan.png", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     points = re.findall(r"\((\d\.\d+), (\d\.\d+)\) m", result.stdout)
     assert [(float(x), float(y)) for x, y in points] == [(0.5, 0.35), (1.0, 0.13), (1.35, 0.15)]

@@ -1,7 +1,7 @@
 # Module periods of §3.2 and the trial rules (hybridnav.runtime.RuntimeSettings).
 reach_period_ms: 1024              # target reaching servo tick
 avoid_period_ms: 128               # obstacle avoidance tick
-checkpoint_tolerance_m: 0.02       # an intermediate checkpoint (a doorway) counts as reached within this
+checkpoint_tolerance_m: 0.03       # an intermediate checkpoint counts as reached within this (navigation=paper: 0.02)
 goal_tolerance_m: 0.005            # the goal counts as reached within this (the paper's 5 mm)
 stop_speed_mps: 0.001              # after the goal the run ends once both wheels are slower than this
 learn: false                       # self-organise a learning reacher after every move (§2.3)

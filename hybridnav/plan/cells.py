@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 import shapely  # type: ignore[import-untyped, unused-ignore]
 
-from hybridnav.errors import check_number
+from hybridnav.errors import HybridNavError, check_number
 from hybridnav.plan.workspace import Workspace, contains_point, segments_visible, workspace
 from hybridnav.plugins import planners
 from hybridnav.signals import Checkpoints, FloatArray, Pose
@@ -247,7 +247,8 @@ def route(
     goal_cells: list[int],
     goal_m: FloatArray,
 ) -> list[int] | None:
-    """Portal indices of the shortest route from ``start_m`` to ``goal_m``, or None.
+    """Indices of the portal samples on the shortest route from ``start_m`` to ``goal_m``
+    (one per portal crossed; ``dec.sample_portal`` names the portals), or None.
 
     A* (Euclidean heuristic) over the portal samples: ``start_m`` lies in every cell of
     ``start_cells``, ``goal_m`` in every cell of ``goal_cells``, and points of one convex
@@ -279,7 +280,7 @@ def route(
             path = []
             u = parent[goal]
             while u != start:
-                path.append(int(dec.sample_portal[u]))
+                path.append(u)
                 u = parent[u]
             return path[::-1]
         if u in done:
@@ -509,6 +510,11 @@ class CellsPlanner:
         margin_m: extra clearance the route keeps beyond the radius [m].
         merge_distance_m: checkpoints closer than this merge into one [m]; 0: never.
         checkpoint_margin_m: the clearance checkpoints keep beyond the route's [m]; 0: none.
+        doorway_approach_m: the approach and exit checkpoints' distance from a doorway's
+            centre [m]; 0: none.
+        portal_points: where the route crosses a portal taller than ``merge_distance_m``:
+            ``midpoint`` (the paper's plainest reading) or ``sample`` (where the A* route
+            crossed it, so the plan is not drawn off the way by a room-high slab side).
 
     Raises:
         HybridNavError: a parameter is out of range (naming ``planner.<field>``).
@@ -521,6 +527,7 @@ class CellsPlanner:
         merge_distance_m: float = 0.1,
         checkpoint_margin_m: float = 0.02,
         doorway_approach_m: float = 0.06,
+        portal_points: str = "sample",
     ) -> None:
         self.robot_radius_m = check_number("planner.robot_radius_m", robot_radius_m, gt=0.0)
         self.margin_m = check_number("planner.margin_m", margin_m, ge=0.0)
@@ -531,6 +538,11 @@ class CellsPlanner:
         self.doorway_approach_m = check_number(
             "planner.doorway_approach_m", doorway_approach_m, ge=0.0
         )
+        if portal_points not in ("midpoint", "sample"):
+            raise HybridNavError(
+                f"planner.portal_points: must be 'midpoint' or 'sample', got {portal_points!r}"
+            )
+        self.portal_points = portal_points
 
     def plan(self, world: World, start: Pose, goal_xy_m: FloatArray) -> Checkpoints:
         """Checkpoints ``(K, 2)`` [m] from ``start`` to ``goal_xy_m`` on the known ``world``.
@@ -554,10 +566,17 @@ class CellsPlanner:
                 return unreachable
             ends.append((*joined, bool(cells)))
         (start_q, start_cells, start_in_f), (goal_q, goal_cells, goal_in_f) = ends
-        portals = route(dec, start_cells, start_q, goal_cells, goal_q)
-        if portals is None:
+        samples = route(dec, start_cells, start_q, goal_cells, goal_q)
+        if samples is None:
             return unreachable
-        points = np.vstack([start_m, start_q, dec.portal_xy[portals], goal_q, goal])
+        portals = dec.sample_portal[samples].astype(np.int64)
+        crossings = dec.portal_xy[portals]
+        if self.portal_points == "sample":
+            # a tall portal's midpoint can lie far off the way (a room-high slab side):
+            # cross it where the shortest route does; a passage keeps its centre
+            tall = dec.portal_length_m[portals] >= self.merge_distance_m
+            crossings[tall] = dec.sample_xy[np.asarray(samples, dtype=np.int64)[tall]]
+        points = np.vstack([start_m, start_q, crossings, goal_q, goal])
         in_free = np.ones(len(points), dtype=bool)
         in_free[0], in_free[-1] = start_in_f, goal_in_f
         if self.merge_distance_m > 0.0:

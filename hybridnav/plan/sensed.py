@@ -90,7 +90,8 @@ class SensedGrid:
             surface is within 90 % of the sensors' range).
         known_tolerance_m: a hit this close to a solid the planner knows is no news.
         forget_after_ms: a mark not seen again for this long is forgotten.
-        stall_hold_ms: how long a marked stalled spot is held.
+        stall_hold_ms: how long a marked stalled spot is held (0: stalled spots are not
+            marked).
 
     Raises:
         HybridNavError: a parameter out of range, naming ``sensed_map.<field>``.
@@ -115,7 +116,7 @@ class SensedGrid:
             check_number("sensed_map.forget_after_ms", forget_after_ms, gt=0, integer=True)
         )
         self.stall_hold_ms = int(
-            check_number("sensed_map.stall_hold_ms", stall_hold_ms, gt=0, integer=True)
+            check_number("sensed_map.stall_hold_ms", stall_hold_ms, ge=0, integer=True)
         )
         self._marks: dict[tuple[int, int], int] = {}
         """sensed cell -> the time it is kept until [ms]"""
@@ -166,7 +167,7 @@ class SensedGrid:
         assert robot is not None, "reset() first"
         hit = ir > self.detect_fraction * robot.ir_max_reading
         any_hit = bool(hit.any())
-        near_marks = self._near_marks(pose)
+        near_marks = self._near_marks(pose) or self._near_closed(pose)
         if not any_hit and not near_marks:
             return False
         if belief is not self._belief:
@@ -212,6 +213,14 @@ class SensedGrid:
         buckets = self._buckets
         return any((bx + i, by + j) in buckets for i in (-1, 0, 1) for j in (-1, 0, 1))
 
+    def _near_closed(self, pose: Pose) -> bool:
+        """Whether a doorway found closed lies within the IR range of the robot at ``pose``."""
+        reach_m = 3.0 * (self._robot.ir_range_m if self._robot else 0.05)
+        return any(
+            door.name in self._closed and math.dist(pose.xy_m, door.center_m) < reach_m
+            for door, _ in self._doors
+        )
+
     def _found_closed(self, points_m: FloatArray) -> bool:
         """Whether a point lies within a cell of an open doorway's gap not found closed yet;
         such a doorway is remembered."""
@@ -242,11 +251,22 @@ class SensedGrid:
         along = np.arange(0.0, robot.ir_range_m, 0.25 * self.resolution_m)
         inside = along[None, :] < length[:, None]
         samples = origins[:, None, :] + along[None, :, None] * directions[:, None, :]
-        for cell in set(self._cells(samples[inside])):
+        free = samples[inside]
+        for cell in set(self._cells(free)):
             self._marks.pop(cell, None)
+        for door, box in self._doors:  # a ray through a doorway found closed: open again
+            if door.name not in self._closed:
+                continue
+            near = (free >= box[:2]).all(axis=1) & (free <= box[2:]).all(axis=1)
+            if near.any() and shapely.intersects_xy(
+                shapely.Polygon(door.polygon_m), free[near, 0], free[near, 1]
+            ).any():
+                self._closed.discard(door.name)
 
     def mark(self, points_m: FloatArray, now_ms: int) -> None:
-        """Mark ``points_m`` solid for ``stall_hold_ms``."""
+        """Mark ``points_m`` solid for ``stall_hold_ms`` (0: not at all)."""
+        if not self.stall_hold_ms:
+            return
         for cell in self._cells(np.asarray(points_m, dtype=np.float64).reshape(-1, 2)):
             self._held[cell] = max(now_ms + self.stall_hold_ms, self._held.get(cell, 0))
 
@@ -259,12 +279,13 @@ class SensedGrid:
 
     def known_world(self, belief: World, now_ms: int) -> World:
         """``belief`` with the marked cells as obstacles (adjacent cells merged into one
-        polygon) and every open doorway with a mark inside it closed."""
+        polygon) and every open doorway found closed (a mark inside it, now or before, and no
+        ray through it since) closed."""
         cells = self.marked_cells(now_ms)
-        if not cells:
+        if not cells and not self._closed:
             return belief
         r = self.resolution_m
-        corners = np.array(cells, dtype=np.float64) * r
+        corners = np.array(cells, dtype=np.float64).reshape(-1, 2) * r
         boxes = shapely.box(corners[:, 0], corners[:, 1], corners[:, 0] + r, corners[:, 1] + r)
         centres = corners + r / 2.0
         doorways = []
@@ -273,8 +294,8 @@ class SensedGrid:
             if door.is_open:
                 gap = shapely.Polygon(door.polygon_m).buffer(r)
                 inside = shapely.intersects_xy(gap, centres[:, 0], centres[:, 1])
-                if inside.any():
-                    in_doorway |= inside
+                in_doorway |= inside
+                if inside.any() or door.name in self._closed:
                     door = replace(door, is_open=False)  # found closed
             doorways.append(door)
         found = [

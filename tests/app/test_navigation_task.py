@@ -22,7 +22,7 @@ def test_run_reaches_the_goal_through_the_doorways(compose_cfg) -> None:
     attrs = record.attrs
     assert attrs["schema"] == "hybridnav.trajectory"
     assert attrs["outcome"] == "reached"
-    assert attrs["checkpoints_reached"] == 3
+    assert attrs["checkpoints_reached"] == 5  # in and out of each doorway, and the goal
     assert attrs["seed"] == 3
     assert yaml.safe_load(attrs["config_yaml"])["world"] == "three_rooms"
     assert attrs["world_name"] == "three_rooms"

@@ -48,11 +48,17 @@ def test_scenarios_with_the_classic_reacher_reach_the_goal(compose_cfg, scenario
     assert metrics["path_ratio"] >= 0.99  # never shorter than the shortest collision-free path
 
 
+@pytest.mark.parametrize(("navigation", "max_path_ratio"), [("paper", 1.5), ("defaults", 2.0)])
 @pytest.mark.parametrize("scenario", PAPER)
 def test_scenarios_with_a_trained_ekm_reach_the_goal_through_the_doorways(
-    compose_cfg, ci_model: Path, scenario: str
+    compose_cfg, ci_model: Path, scenario: str, navigation: str, max_path_ratio: float
 ) -> None:
-    cfg = compose_cfg("run", f"experiment={scenario}", f"model={ci_model}", "horizon_ms=61440")
+    # the CI-sized map arcs wide: with the defaults its approach and exit checkpoints at each
+    # doorway cost it more turning than the full-size map (Fig. 7: 1.68 against 1.40)
+    paper = ["navigation=paper"] if navigation == "paper" else []
+    cfg = compose_cfg(
+        "run", f"experiment={scenario}", f"model={ci_model}", "horizon_ms=61440", *paper
+    )
     out = run(cfg)
     record = read_trajectory(out.trajectory)
     metrics = json.loads(out.metrics.read_text())
@@ -65,7 +71,7 @@ def test_scenarios_with_a_trained_ekm_reach_the_goal_through_the_doorways(
     assert abs(crossing_y(pose, 0.5) - west.center_m[1]) < west.width_m / 2
     east = world.doorway("upper" if scenario == "fig9_changed_environment" else "lower")
     assert abs(crossing_y(pose, 1.0) - east.center_m[1]) < east.width_m / 2
-    assert metrics["path_ratio"] < 1.5
+    assert metrics["path_ratio"] < max_path_ratio
     assert metrics["min_clearance_m"] >= 0.0
 
 
@@ -76,7 +82,8 @@ def test_fig9_replans_when_the_doorway_closes_and_the_new_plan_avoids_it(
     record = read_trajectory(out.trajectory)
     first, *later = record.plans
     assert first.reason == "start"
-    np.testing.assert_allclose(first.checkpoints_m[:2], [[0.5, 0.35], [1.0, 0.13]])
+    # in and out of each doorway (planner.doorway_approach_m)
+    np.testing.assert_allclose(first.checkpoints_m[:3], [[0.44, 0.35], [0.56, 0.35], [0.94, 0.13]])
     (change,) = [p for p in later if p.reason == "world_change"]
     assert change.t_ms == 8192
     lower = load_world(resolve_world("three_rooms_changing")).doorway("lower")

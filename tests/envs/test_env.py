@@ -135,13 +135,16 @@ def test_spaces_are_the_wheel_speeds_and_u_o_then_u_p() -> None:
     assert space.low[N_IR] == pytest.approx(-math.pi)
     assert space.high[N_IR] == pytest.approx(math.pi)
     assert space.high[N_IR + 1] == pytest.approx(1.1 * math.hypot(1.5, 0.5))
-    # at the start: nothing within IR range, the first doorway checkpoint (0.5, 0.35) ahead left
+    # at the start: nothing within IR range, the west doorway's approach (0.44, 0.35) ahead left
     obs, info = env.reset(seed=0)
     np.testing.assert_array_equal(obs[:N_IR], 0.0)
-    dx, dy = 0.5 - 0.12, 0.35 - 0.12
+    dx, dy = 0.44 - 0.12, 0.35 - 0.12
     assert obs[N_IR] == pytest.approx(math.atan2(dy, dx), abs=0.05)
     assert obs[N_IR + 1] == pytest.approx(math.hypot(dx, dy), rel=0.05)
-    np.testing.assert_allclose(info["checkpoints_m"], [[0.5, 0.35], [1.0, 0.13], [1.35, 0.15]])
+    np.testing.assert_allclose(  # in and out of each doorway (planner.doorway_approach_m)
+        info["checkpoints_m"],
+        [[0.44, 0.35], [0.56, 0.35], [0.94, 0.13], [1.06, 0.13], [1.35, 0.15]],
+    )
 
 
 def test_observations_stay_within_the_space_under_random_actions() -> None:
@@ -197,11 +200,13 @@ def test_the_architecture_reaches_the_goal_and_terminates() -> None:
     assert not truncated
     assert info["outcome"] == "reached"
     assert info["is_success"]
-    assert info["checkpoints_reached"] == 3
+    assert info["checkpoints_reached"] == 5
     assert info["contacts"] == 0
     assert observations[-1][N_IR + 1] < 0.005  # the paper's 5 mm
     # every metre of the plan pays 10, the goal 10 more
-    path_m = math.hypot(0.38, 0.23) + math.hypot(0.5, 0.22) + math.hypot(0.35, 0.02)
+    plan = np.array([[0.12, 0.12], [0.44, 0.35], [0.56, 0.35], [0.94, 0.13], [1.06, 0.13],
+                     [1.35, 0.15]])  # fmt: skip
+    path_m = float(np.sum(np.linalg.norm(np.diff(plan, axis=0), axis=1)))
     assert sum(rewards) == pytest.approx(10.0 * path_m + 10.0, abs=0.1)
     assert rewards[-1] > 10.0
     with pytest.raises(RuntimeError, match="reset"):
@@ -317,7 +322,7 @@ def test_a_trained_ekm_reaches_the_goal_through_the_env(ci_model: Path) -> None:
         _, _, terminated, _, info = run_episode(env, policy, seed=seed)
         assert terminated, info
         assert info["outcome"] == "reached"
-        assert info["checkpoints_reached"] == 3
+        assert info["checkpoints_reached"] == 5
     env.close()
 
 

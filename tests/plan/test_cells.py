@@ -30,9 +30,13 @@ from hybridnav.world.geometry import clearance, inside_solid, solid_geometry
 from hybridnav.world.model import WorldChange
 
 
+PAPER = {"checkpoint_margin_m": 0.0, "doorway_approach_m": 0.0, "portal_points": "midpoint"}
+"""The planner as navigation=paper sets it."""
+
+
 def test_three_rooms_plan_is_the_papers_two_doorways_and_the_goal() -> None:
     world = three_rooms()
-    plan = CellsPlanner().plan(world, world.start, world.goal_m)
+    plan = CellsPlanner(**PAPER).plan(world, world.start, world.goal_m)
     np.testing.assert_allclose(plan, [[0.5, 0.35], [1.0, 0.13], [1.35, 0.15]], atol=0.01)
     assert within(crossings_y(world.start.xy_m, plan, 0.5), WEST_GAP)
     assert within(crossings_y(world.start.xy_m, plan, 1.0), LOWER_GAP)
@@ -40,7 +44,7 @@ def test_three_rooms_plan_is_the_papers_two_doorways_and_the_goal() -> None:
 
 def test_lower_doorway_closed_goes_through_the_upper_one() -> None:
     world = three_rooms("lower")
-    plan = CellsPlanner().plan(world, world.start, world.goal_m)
+    plan = CellsPlanner(**PAPER).plan(world, world.start, world.goal_m)
     assert_valid_plan(world, world.start.xy_m, plan)
     # the turn to the goal is too sharp to make in the doorway with margin to spare, so the
     # doorway's far end stays a checkpoint of its own
@@ -169,3 +173,14 @@ def test_three_rooms_decomposition() -> None:
     expected = [[0.46, 0.35], [0.54, 0.35], [0.96, 0.13], [1.04, 0.13], [0.96, 0.39], [1.04, 0.39]]
     got = sorted(map(tuple, dec.portal_xy.round(6)))
     np.testing.assert_allclose(got, sorted(map(tuple, expected)), atol=1e-9)
+
+
+def test_with_the_defaults_each_doorway_is_crossed_on_its_normal() -> None:
+    world = three_rooms("lower")
+    plan = CellsPlanner().plan(world, world.start, world.goal_m)
+    assert_valid_plan(world, world.start.xy_m, plan)
+    np.testing.assert_allclose(
+        plan, [[0.44, 0.35], [0.56, 0.35], [0.94, 0.39], [1.06, 0.39], [1.35, 0.15]], atol=0.01
+    )
+    ys = crossings_y(world.start.xy_m, plan, 1.0)
+    assert within(ys, UPPER_GAP)

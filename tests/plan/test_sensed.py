@@ -158,3 +158,18 @@ def test_no_sensed_map_changes_nothing() -> None:
 def test_bad_parameters_name_the_field(key: str, value: float) -> None:
     with pytest.raises(HybridNavError, match=f"sensed_map.{key}"):
         SensedGrid(**{key: value})  # type: ignore[arg-type]
+
+
+def test_a_doorway_found_closed_stays_closed_until_a_ray_passes_through_it() -> None:
+    rooms = load_world(resolve_world("three_rooms"))
+    closed = rooms.apply(WorldChange(0, "close", "lower"))
+    told = rooms.known()
+    grid = SensedGrid(forget_after_ms=1024)
+    grid.reset(ROBOT)
+    pose = Pose(0.96, 0.13, 0.0)
+    assert grid.observe(told, pose, readings(closed, pose), 0)
+    later = grid.known_world(told, 60_000)  # every mark forgotten: the doorway is not
+    assert grid.marked_cells(60_000) == []
+    assert not later.doorway("lower").is_open
+    grid.observe(told, pose, readings(rooms, pose), 60_000)  # open again: the rays go through
+    assert grid.known_world(told, 60_128).doorway("lower").is_open

@@ -86,7 +86,7 @@ def test_a_change_that_waited_is_recorded_in_every_file(
     assert (change.t_ms, change.action, change.target) == (128, "close", "near")
     assert change.delay_ms > 0
     record = read_trajectory(out.trajectory)
-    assert record.attrs["schema_version"] == SCHEMA_VERSION == 2
+    assert record.attrs["schema_version"] == SCHEMA_VERSION == 3
     assert record.changes == document.metrics.changes
     assert json.loads(out.metrics.read_text())["world_changes"][0]["delay_ms"] == change.delay_ms
     with h5py.File(out.trajectory) as f:
@@ -124,12 +124,34 @@ def test_version_1_files_still_read_without_the_changes(
     doc = json.loads(out.metrics.read_text())
     doc["schema_version"] = 1
     del doc["shortest_path_final_m"], doc["world_changes"], doc["contact_surfaces"]
+    del doc["stalls"], doc["recoveries"]
     (tmp_path / "v1.json").write_text(json.dumps(doc))
     v1 = RunDocument.read(tmp_path / "v1.json")
     assert v1.metrics.shortest_path_final_m is None
     assert v1.metrics.changes == ()
     assert v1.metrics.path_ratio == doc["path_ratio"]
     assert v1.to_dict() == doc  # written back as it was read
+
+
+def test_version_2_files_still_read_without_the_stalls(
+    compose_cfg: Callable[..., Any], tmp_path: Path
+) -> None:
+    """Files written before stalls and recoveries were recorded."""
+    out = _closing_run(compose_cfg, tmp_path)
+    old = tmp_path / "v2.h5"
+    shutil.copy(out.trajectory, old)
+    with h5py.File(old, "a") as f:
+        f.attrs["schema_version"] = 2
+        del f["recoveries"]
+    assert read_trajectory(old).recoveries == ()
+    doc = json.loads(out.metrics.read_text())
+    doc["schema_version"] = 2
+    del doc["stalls"], doc["recoveries"]
+    (tmp_path / "v2.json").write_text(json.dumps(doc))
+    v2 = RunDocument.read(tmp_path / "v2.json")
+    assert (v2.metrics.stalls, v2.metrics.recoveries) == (None, ())
+    assert v2.metrics.changes == RunDocument.read(out.metrics).metrics.changes
+    assert v2.to_dict() == doc  # written back as it was read
 
 
 def test_a_damaged_change_record_is_one_line_naming_it(

@@ -72,9 +72,9 @@ def test_facing_a_wall_with_the_checkpoint_behind_recovers(compose_cfg, seed: in
 def test_a_stall_at_an_unforeseen_trap_marks_it_and_the_replan_goes_round(compose_cfg) -> None:
     # the U-trap sits across the line between the two doorways, open toward the robot
     world = build_experiment(compose_cfg("run", "world=three_rooms_u_trap")).world
-    # the trap's inner back face, which the robot's IR saw when it stalled in the trap (it
-    # may not have seen the sides: the sensed map knows only what was seen)
-    trap = np.array([[0.79, 0.16, 0.79, 0.32]])
+    # the middle of the trap's inner back face, which the robot's IR saw when it stalled in
+    # the trap (not always its ends or sides: the sensed map knows only what was seen)
+    trap = np.array([[0.79, 0.18, 0.79, 0.25]])
 
     def gap_m(checkpoints: Any, start: Any) -> float:
         points = np.vstack([start, checkpoints])

@@ -44,8 +44,9 @@ def open_field():  # type: ignore[no-untyped-def]
 
 @pytest.fixture(scope="module")
 def recorded() -> parity.RecordedRun:
-    """The classic reacher's noise-free run through plain_three_rooms (no model needed)."""
-    return parity.recorded_run(None)
+    """The classic reacher's noise-free run through plain_three_rooms (no model needed), with
+    the paper's navigation (the sequence the tolerances below were measured on)."""
+    return parity.recorded_run(None, overrides=("navigation=paper",))
 
 
 def _pair(preset: str, **params: object) -> dict[str, SimBackend]:
