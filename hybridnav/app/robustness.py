@@ -212,6 +212,12 @@ def summarise(rows: Sequence[dict[str, Any]]) -> list[RobustnessRow]:
     return table
 
 
+def percent(fraction: float) -> str:
+    """A rate in per cent, whole when it is whole, else to a tenth (98.8, not a rounded 99)."""
+    value = 100.0 * fraction
+    return f"{value:.0f}" if abs(value - round(value)) < 1e-9 else f"{value:.1f}"
+
+
 def markdown_table(table: Sequence[RobustnessRow]) -> str:
     """The summary as a Markdown table."""
 
@@ -233,7 +239,7 @@ def markdown_table(table: Sequence[RobustnessRow]) -> str:
         others = ", ".join(f"{k} {v}" for k, v in r.outcomes.items() if k != "reached")
         lines.append(
             f"| {r.scenario} | {r.variant} | {r.runs} "
-            f"| {100 * r.success_rate:.0f} %{' (' + others + ')' if others else ''} "
+            f"| {percent(r.success_rate)} %{' (' + others + ')' if others else ''} "
             f"| {r.mean_contacts:.2f} | {r.runs_with_contact} "
             f"| {fmt(r.mean_path_ratio, '.2f')} ({fmt(r.max_path_ratio, '.2f')}) "
             f"| {r.median_min_clearance_mm:.1f} mm "

@@ -258,9 +258,12 @@ class SensedGrid:
             if door.name not in self._closed:
                 continue
             near = (free >= box[:2]).all(axis=1) & (free <= box[2:]).all(axis=1)
-            if near.any() and shapely.intersects_xy(
-                shapely.Polygon(door.polygon_m), free[near, 0], free[near, 1]
-            ).any():
+            if (
+                near.any()
+                and shapely.intersects_xy(
+                    shapely.Polygon(door.polygon_m), free[near, 0], free[near, 1]
+                ).any()
+            ):
                 self._closed.discard(door.name)
 
     def mark(self, points_m: FloatArray, now_ms: int) -> None:

@@ -76,7 +76,7 @@ def test_summary_counts_and_means() -> None:
     assert row.mean_time_to_goal_s == pytest.approx(25.0)
     assert row.outcomes == {"reached": 2, "timeout": 1}
     assert (row.mean_reversing_s, row.contacts_reversing) == (pytest.approx(2.0), 2)
-    assert "67 % (timeout 1)" in markdown_table([row])
+    assert "66.7 % (timeout 1)" in markdown_table([row])
     assert "| 2.0 s, 2 |" in markdown_table([row])
     assert (row.mean_stalls, row.runs_with_stall, row.mean_recoveries) == (2.0, 2, 5 / 3)
     assert row.worlds == 1

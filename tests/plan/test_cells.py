@@ -29,7 +29,6 @@ from hybridnav.world.files import load_world, resolve_world
 from hybridnav.world.geometry import clearance, inside_solid, solid_geometry
 from hybridnav.world.model import WorldChange
 
-
 PAPER = {"checkpoint_margin_m": 0.0, "doorway_approach_m": 0.0, "portal_points": "midpoint"}
 """The planner as navigation=paper sets it."""
 
