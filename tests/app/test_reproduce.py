@@ -68,7 +68,10 @@ def test_the_report_shows_what_the_parts_measured(reproduced) -> None:
     # the scenarios ran the indirect map this reproduction trained
     run_cfg = json.loads((out / "runs" / "fig7_static_obstacle" / "metrics.json").read_text())
     assert "model: results/paper/train/indirect/ekm.h5" in run_cfg["provenance"]["config_yaml"]
-    assert len(doc["robustness"]) == 2 * len(doc["scenarios"])  # nominal and randomised
+    # nominal and randomised, with the defaults and with the paper's navigation
+    assert len(doc["robustness"]) == 2 * 2 * len(doc["scenarios"])
+    labels = {r["scenario"] for r in doc["robustness"]}
+    assert labels == {*doc["scenarios"], *(f"{s}, navigation=paper" for s in doc["scenarios"])}
     assert "scale: smoke" in report
     assert "## What made this" in report
 
