@@ -32,25 +32,21 @@ from hybridnav.world.model import Doorway, Obstacle, World
 
 
 def ir_points(
-    pose: Pose,
+    origins_m: FloatArray,
+    directions: FloatArray,
     ir: FloatArray,
-    origins_body_m: FloatArray,
-    directions_body: FloatArray,
     range_m: float,
     max_reading: float,
 ) -> FloatArray:
-    """``(n_ir, 2)`` where each reading says the surface is [m], in the world frame.
+    """``(n_ir, 2)`` where each reading says the surface is [m], along the rays leaving the
+    body at ``origins_m`` in ``directions`` (world frame, :meth:`RobotSpec.ir_rays`).
 
     The inverse of :func:`hybridnav.robot.ir.ir_reading` for reflectance 1: the reading falls
     linearly from ``max_reading`` at the body's surface to 0 at ``range_m``.  A darker surface
     reads lower and so is placed farther than it is; a reading of 0 gives the ray's end.
     """
-    c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
-    rotation = np.array([[c, -s], [s, c]])
-    origins = origins_body_m @ rotation.T + pose.xy_m
-    directions = directions_body @ rotation.T
     distance = range_m * (1.0 - np.clip(ir / max_reading, 0.0, 1.0))
-    return np.asarray(origins + distance[:, None] * directions, dtype=np.float64)
+    return np.asarray(origins_m + distance[:, None] * directions, dtype=np.float64)
 
 
 _BUCKET = 8
@@ -172,16 +168,10 @@ class SensedGrid:
             return False
         if belief is not self._belief:
             self._believe(belief)
-        points = ir_points(
-            pose,
-            ir,
-            robot.ir_origins_body_m,
-            robot.ir_directions_body,
-            robot.ir_range_m,
-            robot.ir_max_reading,
-        )
+        origins, directions = robot.ir_rays(pose.x_m, pose.y_m, pose.heading_rad)
+        points = ir_points(origins, directions, ir, robot.ir_range_m, robot.ir_max_reading)
         if near_marks:
-            self._clear_along(pose, points, hit)
+            self._clear_along(origins, directions, points, hit)
         if not any_hit:
             return False
         points = points[hit]
@@ -237,14 +227,16 @@ class SensedGrid:
                 found = True
         return found
 
-    def _clear_along(self, pose: Pose, ends: FloatArray, hit: npt.NDArray[np.bool_]) -> None:
+    def _clear_along(
+        self,
+        origins: FloatArray,
+        directions: FloatArray,
+        ends: FloatArray,
+        hit: npt.NDArray[np.bool_],
+    ) -> None:
         """Unmark the cells the rays crossed short of what they hit (free, as seen now)."""
         robot = self._robot
         assert robot is not None
-        c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
-        rotation = np.array([[c, -s], [s, c]])
-        origins = robot.ir_origins_body_m @ rotation.T + pose.xy_m
-        directions = robot.ir_directions_body @ rotation.T
         # samples every quarter cell (a diagonal ray clips cell corners), stopping a cell
         # short of the hit
         length = np.linalg.norm(ends - origins, axis=1) - np.where(hit, self.resolution_m, 0.0)

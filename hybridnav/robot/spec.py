@@ -7,6 +7,7 @@ once (``conf/robot/khepera.yaml``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields
 from typing import Any, Literal
 
@@ -127,6 +128,14 @@ class RobotSpec:
     def ir_directions_body(self) -> FloatArray:
         """``(n_ir, 2)`` unit sensor axes in the body frame."""
         return self._ir_rays[1]
+
+    def ir_rays(self, x_m: float, y_m: float, heading_rad: float) -> tuple[FloatArray, FloatArray]:
+        """``(n_ir, 2)`` where each IR ray leaves the body and ``(n_ir, 2)`` its unit
+        direction, in the world frame, for the robot at ``(x_m, y_m, heading_rad)``."""
+        c, s = math.cos(heading_rad), math.sin(heading_rad)
+        rotation = np.array([[c, -s], [s, c]])
+        origins = self.ir_origins_body_m @ rotation.T + (x_m, y_m)
+        return origins, self.ir_directions_body @ rotation.T
 
     def noise_scale(self) -> float:
         """1.0 with noise on, 0.0 with the master switch off."""

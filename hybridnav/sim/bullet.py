@@ -450,10 +450,7 @@ class BulletBackend:
             )
         else:
             pose, wheels = start, WheelSpeeds(0.0, 0.0)
-        c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
-        rotation = np.array([[c, -s], [s, c]])
-        origins = robot.ir_origins_body_m @ rotation.T + (pose.x_m, pose.y_m)
-        directions = robot.ir_directions_body @ rotation.T
+        origins, directions = robot.ir_rays(pose.x_m, pose.y_m, pose.heading_rad)
         self._ray_from[:, :2] = origins
         self._ray_to[:, :2] = origins + robot.ir_range_m * directions
         hits = pb.rayTestBatch(

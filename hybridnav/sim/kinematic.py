@@ -10,7 +10,6 @@ The hot loop runs compiled (``engine: numba``) or as the vectorised numpy refere
 
 from __future__ import annotations
 
-import math
 from types import ModuleType
 from typing import Literal
 
@@ -337,10 +336,7 @@ class KinematicBackend:
     def _ir_numpy(self, ir_draws: FloatArray, t_s: float) -> None:
         robot = self._robot
         x, y, heading = self._state[:3]
-        c, s = math.cos(heading), math.sin(heading)
-        rotation = np.array([[c, -s], [s, c]])
-        origins = robot.ir_origins_body_m @ rotation.T + (x, y)
-        directions = robot.ir_directions_body @ rotation.T
+        origins, directions = robot.ir_rays(x, y, heading)
         discs = moving_circles(self._moving, t_s)
         dist, refl = ray_cast(origins, directions, self._geometry, discs, self._moving[:, 6])
         noise = self._params[P_IR_NOISE] * ir_draws

@@ -23,12 +23,8 @@ ROBOT = RobotSpec(noise=False)
 
 def readings(world: World, pose: Pose) -> np.ndarray:
     """The noise-free IR readings at ``pose`` in ``world`` (its solids as they are)."""
-    geometry = solid_geometry(world)
-    c, s = np.cos(pose.heading_rad), np.sin(pose.heading_rad)
-    rot = np.array([[c, -s], [s, c]])
-    origins = ROBOT.ir_origins_body_m @ rot.T + pose.xy_m
-    directions = ROBOT.ir_directions_body @ rot.T
-    distances, _ = ray_cast(origins, directions, geometry)
+    origins, directions = ROBOT.ir_rays(pose.x_m, pose.y_m, pose.heading_rad)
+    distances, _ = ray_cast(origins, directions, solid_geometry(world))
     return np.array(
         [ir_reading(float(d), 1.0, ROBOT.ir_range_m, ROBOT.ir_max_reading, 0.0) for d in distances]
     )
@@ -51,13 +47,9 @@ def box_world() -> tuple[World, World]:
 def test_ir_points_invert_the_reading_model() -> None:
     truth, _ = box_world()
     pose = Pose(0.19, 0.25, 0.0)  # facing the box's west face at x = 0.22
+    origins, directions = ROBOT.ir_rays(pose.x_m, pose.y_m, pose.heading_rad)
     points = ir_points(
-        pose,
-        readings(truth, pose),
-        ROBOT.ir_origins_body_m,
-        ROBOT.ir_directions_body,
-        ROBOT.ir_range_m,
-        ROBOT.ir_max_reading,
+        origins, directions, readings(truth, pose), ROBOT.ir_range_m, ROBOT.ir_max_reading
     )
     front = points[2:4]  # the two sensors looking straight ahead
     assert np.allclose(front[:, 0], 0.22, atol=1e-9)
