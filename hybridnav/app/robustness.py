@@ -112,6 +112,10 @@ def perturb_world(
     )
 
 
+SUITE_KEY = "_suite"
+"""The key under which a suite's config carries the suite's spec (its mapping)."""
+
+
 @dataclass(frozen=True, slots=True)
 class RobustnessJob:
     """One run of the sweep: a scenario's resolved config, a seed and a variant.
@@ -283,11 +287,10 @@ def sweep_jobs(
     for name, config in configs.items():
         suite = config.get(SUITE_KEY)
         if suite is not None:  # every world of a generated suite, as generated (nominal)
-            spec = {k: v for k, v in suite.items()}
             run_config = {k: v for k, v in config.items() if k != SUITE_KEY}
             jobs.extend(
-                RobustnessJob(name, run_config, seed, "nominal", spec, index)
-                for index in range(int(spec["count"]))
+                RobustnessJob(name, run_config, seed, "nominal", suite, index)
+                for index in range(int(suite["count"]))
                 for seed in range(seeds)
             )
             continue
@@ -335,10 +338,6 @@ def run_sweep(
         f"({simulated_s / max(wall_s, 1e-9):.0f}x real time on {workers} worker(s))"
     )
     return [runs, summary, report]
-
-
-SUITE_KEY = "_suite"
-"""The key under which a suite's config carries the suite's spec (its mapping)."""
 
 
 def scenario_configs(

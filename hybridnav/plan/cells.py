@@ -434,8 +434,9 @@ def through_doorways(
     out = [np.asarray(p, dtype=np.float64) for p in checkpoints]
     for centre, normal in doorway_axes(world):
         points = [start_m, *out]
-        near = [i for i, p in enumerate(points) if np.linalg.norm(p - centre) <= approach_m]
-        near = [i for i in near if i > 0 and i < len(points) - 1]  # never the start or goal
+        near = [  # never the start or the goal
+            i for i in range(1, len(points) - 1) if np.linalg.norm(points[i] - centre) <= approach_m
+        ]
         crossing = None
         for i in range(len(points) - 1):
             a, b = points[i], points[i + 1]
@@ -566,16 +567,17 @@ class CellsPlanner:
                 return unreachable
             ends.append((*joined, bool(cells)))
         (start_q, start_cells, start_in_f), (goal_q, goal_cells, goal_in_f) = ends
-        samples = route(dec, start_cells, start_q, goal_cells, goal_q)
-        if samples is None:
+        found = route(dec, start_cells, start_q, goal_cells, goal_q)
+        if found is None:
             return unreachable
-        portals = dec.sample_portal[samples].astype(np.int64)
+        samples = np.asarray(found, dtype=np.int64)
+        portals = dec.sample_portal[samples]
         crossings = dec.portal_xy[portals]
         if self.portal_points == "sample":
             # a tall portal's midpoint can lie far off the way (a room-high slab side):
             # cross it where the shortest route does; a passage keeps its centre
             tall = dec.portal_length_m[portals] >= self.merge_distance_m
-            crossings[tall] = dec.sample_xy[np.asarray(samples, dtype=np.int64)[tall]]
+            crossings[tall] = dec.sample_xy[samples[tall]]
         points = np.vstack([start_m, start_q, crossings, goal_q, goal])
         in_free = np.ones(len(points), dtype=bool)
         in_free[0], in_free[-1] = start_in_f, goal_in_f
@@ -600,8 +602,7 @@ class CellsPlanner:
         checkpoints[-1] = goal
         if self.doorway_approach_m > 0.0:
             checkpoints = through_doorways(checkpoints, start_m, world, ws, self.doorway_approach_m)
-        if self.checkpoint_margin_m > 0.0:
+        if self.checkpoint_margin_m > 0.0:  # neither moves the goal
             growth_m = self.robot_radius_m + self.margin_m + self.checkpoint_margin_m
             checkpoints = keep_clear(checkpoints, start_m, ws, growth_m)
-        checkpoints[-1] = goal
         return checkpoints

@@ -233,7 +233,7 @@ class StallWatch:
     count: int = 0
 
     def restart(self) -> None:
-        """Anchor afresh at the next check (after a recovery, or a checkpoint passed)."""
+        """Anchor afresh at the next check (after a recovery)."""
         self.anchor = None
 
     def stalled(self, pose: Pose, now_ms: int) -> bool:

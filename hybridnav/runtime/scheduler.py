@@ -313,10 +313,9 @@ class RuntimeRun:
         end_ms = now_ms + max(1, -(-action.duration_ms // period)) * period
         self.rules.recovering(stall, action.behaviour, end_ms - now_ms)
         self.c_p = action.command
-        self.motor = self._fuse(self.c_p, self.c_o)
         if action.unfused:
-            self.motor = action.command
             self._unfused_until_ms = end_ms
+        self.motor = action.command if action.unfused else self._fuse(self.c_p, self.c_o)
         self._record(EventKind.RECOVERY)
         if action.replan:
             reach_m = self.runtime.robot.radius_m + self.runtime.settings.stall_distance_m

@@ -107,26 +107,38 @@ def _closing_run(compose_cfg: Callable[..., Any], tmp_path: Path) -> Any:
     return run(compose_cfg("run", f"world={detour(tmp_path, 0.2, 5120)}", "reacher=classic"))
 
 
+def _as_version(
+    out: Any, tmp_path: Path, version: int, groups: tuple[str, ...], keys: tuple[str, ...]
+) -> tuple[Path, dict[str, Any], Path]:
+    """A run's trajectory.h5 and metrics.json as an older ``version`` wrote them, without the
+    ``groups`` and ``keys`` it lacked: the trajectory's path, the document and its path."""
+    old = tmp_path / f"v{version}.h5"
+    shutil.copy(out.trajectory, old)
+    with h5py.File(old, "a") as f:
+        f.attrs["schema_version"] = version
+        for group in groups:
+            del f[group]
+    doc = json.loads(out.metrics.read_text())
+    doc["schema_version"] = version
+    for key in keys:
+        del doc[key]
+    path = tmp_path / f"v{version}.json"
+    path.write_text(json.dumps(doc))
+    return old, doc, path
+
+
 def test_version_1_files_still_read_without_the_changes(
     compose_cfg: Callable[..., Any], tmp_path: Path
 ) -> None:
     """Files written before the changes were recorded (every run before version 2)."""
     out = _closing_run(compose_cfg, tmp_path)
-    old = tmp_path / "v1.h5"
-    shutil.copy(out.trajectory, old)
-    with h5py.File(old, "a") as f:
-        f.attrs["schema_version"] = 1
-        del f["changes"]
+    lacked = ("shortest_path_final_m", "world_changes", "contact_surfaces", "stalls", "recoveries")
+    old, doc, path = _as_version(out, tmp_path, 1, ("changes",), lacked)
     record = read_trajectory(old)
     assert record.changes == ()
     assert record.world_as_run().changes == record.world().changes  # as scheduled
     assert len(record.plans) == 2
-    doc = json.loads(out.metrics.read_text())
-    doc["schema_version"] = 1
-    del doc["shortest_path_final_m"], doc["world_changes"], doc["contact_surfaces"]
-    del doc["stalls"], doc["recoveries"]
-    (tmp_path / "v1.json").write_text(json.dumps(doc))
-    v1 = RunDocument.read(tmp_path / "v1.json")
+    v1 = RunDocument.read(path)
     assert v1.metrics.shortest_path_final_m is None
     assert v1.metrics.changes == ()
     assert v1.metrics.path_ratio == doc["path_ratio"]
@@ -138,17 +150,9 @@ def test_version_2_files_still_read_without_the_stalls(
 ) -> None:
     """Files written before stalls and recoveries were recorded."""
     out = _closing_run(compose_cfg, tmp_path)
-    old = tmp_path / "v2.h5"
-    shutil.copy(out.trajectory, old)
-    with h5py.File(old, "a") as f:
-        f.attrs["schema_version"] = 2
-        del f["recoveries"]
+    old, doc, path = _as_version(out, tmp_path, 2, ("recoveries",), ("stalls", "recoveries"))
     assert read_trajectory(old).recoveries == ()
-    doc = json.loads(out.metrics.read_text())
-    doc["schema_version"] = 2
-    del doc["stalls"], doc["recoveries"]
-    (tmp_path / "v2.json").write_text(json.dumps(doc))
-    v2 = RunDocument.read(tmp_path / "v2.json")
+    v2 = RunDocument.read(path)
     assert (v2.metrics.stalls, v2.metrics.recoveries) == (None, ())
     assert v2.metrics.changes == RunDocument.read(out.metrics).metrics.changes
     assert v2.to_dict() == doc  # written back as it was read
