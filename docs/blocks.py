@@ -716,11 +716,23 @@ def gym_ids(args: list[str], opts: dict[str, str]) -> str:
     """The gymnasium ids ``hybridnav.envs`` registers, with their worlds."""
     from hybridnav.envs import ENVS
 
-    rows = [[f"`{env_id}`", f"`{kwargs.get('world')}`"] for env_id, kwargs in ENVS.items()]
-    return table(["id", "world"], rows)
+    rows = []
+    for env_id, (entry_point, kwargs) in ENVS.items():
+        extra = ", ".join(f"`{k}={v!r}`" for k, v in kwargs.items() if k != "world")
+        rows.append(
+            [f"`{env_id}`", f"`{entry_point.rsplit(':', 1)[1]}`", f"`{kwargs['world']}`", extra]
+        )
+    return table(["id", "class", "world", "set"], rows)
 
 
-@renderer("gym-spaces", lambda a, o: ["hybridnav/envs/navigation.py"])
+@renderer(
+    "gym-spaces",
+    lambda a, o: [
+        "hybridnav/envs/navigation.py",
+        "hybridnav/envs/reaching.py",
+        "hybridnav/envs/spaces.py",
+    ],
+)
 def gym_spaces(args: list[str], opts: dict[str, str]) -> str:
     """The spaces of an env made with its defaults (``gym-spaces ID``)."""
     import gymnasium as gym
@@ -744,11 +756,33 @@ def gym_spaces(args: list[str], opts: dict[str, str]) -> str:
             ["observation space", box(env.observation_space)],
             ["action space", box(env.action_space)],
             ["step", f"{unwrapped.step_ms} ms"],  # type: ignore[attr-defined]
-            ["horizon", f"{unwrapped.horizon_ms} ms"],  # type: ignore[attr-defined]
         ]
+        horizon_ms = getattr(unwrapped, "horizon_ms", None)
+        if horizon_ms is not None:
+            rows.append(["horizon", f"{horizon_ms} ms"])
     finally:
         env.close()
     return table(["", f"`{args[0]}`"], rows)
+
+
+@renderer("gym-info", lambda a, o: ["hybridnav/envs/navigation.py", "hybridnav/envs/reaching.py"])
+def gym_info(args: list[str], opts: dict[str, str]) -> str:
+    """The keys of an env's per-step info, with their types and shapes (``gym-info ID``)."""
+    import gymnasium as gym
+    import numpy as np
+
+    import hybridnav.envs  # noqa: F401  (registers the ids)
+
+    env = gym.make(args[0])
+    try:
+        _, info = env.reset(seed=0)
+    finally:
+        env.close()
+    rows = [
+        [f"`{k}`", f"`{type(v).__name__}`", f"`{np.shape(v)}`" if np.shape(v) else "scalar"]
+        for k, v in info.items()
+    ]
+    return table(["key", "type", "shape"], rows)
 
 
 def _folders_with(root: str, name: str) -> list[Path]:

@@ -4,8 +4,8 @@ Importing this package registers the ids below with gymnasium, so either of thes
 
     import gymnasium as gym
     import hybridnav.envs  # noqa: F401  (registers hybridnav/...)
-    env = gym.make("hybridnav/ThreeRooms-v0")
-    env = gym.make("hybridnav.envs:hybridnav/ThreeRooms-v0")  # gymnasium imports it itself
+    env = gym.make("hybridnav/ThreeRooms-v1")
+    env = gym.make("hybridnav.envs:hybridnav/ThreeRooms-v1")  # gymnasium imports it itself
 
 The package stays light: gymnasium's registry and hybridnav's errors only; the env, numba and
 Hydra load when an env is made.  :func:`register_envs` is also the ``gymnasium.envs`` entry
@@ -21,29 +21,46 @@ from hybridnav.errors import HybridNavError
 if TYPE_CHECKING:
     from hybridnav.envs.navigation import NavigationEnv
     from hybridnav.envs.policy import HybridPolicy, ekm_policy, hybrid_policy
+    from hybridnav.envs.reaching import ReachingEnv
 
 __all__ = [
     "ENVS",
     "HybridPolicy",
     "NavigationEnv",
+    "ReachingEnv",
     "ekm_policy",
     "hybrid_policy",
     "register_envs",
 ]
 
-ENTRY_POINT = "hybridnav.envs.navigation:NavigationEnv"
-ENVS: dict[str, dict[str, Any]] = {
-    "hybridnav/ThreeRooms-v0": {"world": "three_rooms"},
-    "hybridnav/ThreeRoomsStaticObstacle-v0": {"world": "three_rooms_static_obstacle"},
-    "hybridnav/ThreeRoomsMovingObstacle-v0": {"world": "three_rooms_moving_obstacle"},
-    "hybridnav/ThreeRoomsChanging-v0": {"world": "three_rooms_changing"},
-    "hybridnav/OpenField-v0": {"world": "open_field"},
+NAVIGATION = "hybridnav.envs.navigation:NavigationEnv"
+REACHING = "hybridnav.envs.reaching:ReachingEnv"
+ENVS: dict[str, tuple[str, dict[str, Any]]] = {
+    "hybridnav/ThreeRooms-v1": (NAVIGATION, {"world": "three_rooms"}),
+    "hybridnav/ThreeRoomsStaticObstacle-v1": (
+        NAVIGATION,
+        {"world": "three_rooms_static_obstacle"},
+    ),
+    "hybridnav/ThreeRoomsMovingObstacle-v1": (
+        NAVIGATION,
+        {"world": "three_rooms_moving_obstacle"},
+    ),
+    "hybridnav/ThreeRoomsChanging-v1": (NAVIGATION, {"world": "three_rooms_changing"}),
+    "hybridnav/ThreeRoomsRandom-v1": (
+        NAVIGATION,
+        {"world": "three_rooms", "random_start_goal": True},
+    ),
+    "hybridnav/OpenField-v1": (NAVIGATION, {"world": "open_field"}),
+    "hybridnav/Reaching-v1": (REACHING, {"world": "open_field"}),
 }
-"""Each id's default kwargs: a shipped world (Figs. 7-9 and the §3.1 field); any kwarg of
-:class:`NavigationEnv` can be given to ``gymnasium.make`` on top."""
+"""Each id's class and default kwargs: a shipped world (Figs. 7-9 and the §3.1 field); any
+kwarg of the class can be given to ``gymnasium.make`` on top.  v1: actions in [-1, 1] and the
+world-independent observation of :mod:`hybridnav.envs.spaces` (v0 had wheel speeds in m/s and
+a d bound from the world's size)."""
 
 _LAZY = {
     "NavigationEnv": "hybridnav.envs.navigation",
+    "ReachingEnv": "hybridnav.envs.reaching",
     "HybridPolicy": "hybridnav.envs.policy",
     "hybrid_policy": "hybridnav.envs.policy",
     "ekm_policy": "hybridnav.envs.policy",
@@ -58,9 +75,9 @@ def register_envs() -> None:
         raise HybridNavError(
             'hybridnav.envs needs gymnasium: pip install "hybridnav[gymnasium]"'
         ) from err
-    for env_id, kwargs in ENVS.items():
+    for env_id, (entry_point, kwargs) in ENVS.items():
         if env_id not in registry:  # a second call (the entry point, then an import) is a no-op
-            register(id=env_id, entry_point=ENTRY_POINT, kwargs=kwargs)
+            register(id=env_id, entry_point=entry_point, kwargs=kwargs)
 
 
 def __getattr__(name: str) -> Any:

@@ -6,15 +6,13 @@ after every world change that alters what it knows, and when the robot stops clo
 checkpoint; a checkpoint is passed within ``runtime.checkpoint_tolerance_m`` and the goal
 within ``runtime.goal_tolerance_m``, judged on the sensed u_p (the runtime's own
 :class:`~hybridnav.runtime.rules.RunRules` that ``hnav run`` follows).  The policy sees what the
-paper's two reactive modules see, u_o and u_p, and sends the motor command c (Fig. 1).
+paper's two reactive modules see, u_o and u_p, and the wheel encoders, and sends the motor
+command c (Fig. 1).
 
-Spaces (float32):
-
-- observation ``(n_ir + 2,)``: the IR readings u_o divided by ``robot.ir_max_reading`` (0:
-  nothing within range, 1: contact), then the active checkpoint's alpha [rad] in [-pi, pi]
-  and d [m] in [0, 1.1 x the world's diagonal], both as sensed (with the robot's noise);
-- action ``(2,)``: the wheel speeds (v_l, v_r) [m/s] within +- c* (``robot.max_wheel_speed_mps``),
-  held for ``step_ms``; values outside are clipped.
+Spaces (float32, the same in every world, :mod:`hybridnav.envs.spaces`): the observation is
+the IR readings, the active checkpoint's α and squashed d as sensed (with the robot's noise),
+and the wheel speeds, each scaled into [-1, 1]; the action is (v_l, v_r) / c*, held for
+``step_ms``; values outside [-1, 1] are clipped.
 
 Reward per step: ``progress_reward_per_m`` x the shortening of the remaining path (the
 distance to the active checkpoint plus the plan beyond it; noise-free), minus
@@ -23,9 +21,14 @@ the goal is reached.  Termination: the goal reached (``reached``), the planner f
 after a world change (``unreachable``), or a contact with ``runtime.stop_on_contact``
 (``collided``).  Truncation: simulated time reaching ``horizon_ms`` (``timeout``).
 
+``reset(options=...)`` takes ``start`` ([x, y] or [x, y, heading]), ``goal`` ([x, y]) and
+``world`` (a name, a path or a :class:`~hybridnav.world.model.World`); with
+``random_start_goal`` every reset draws both from the world's free space.
+
 The world's timed changes happen by the runtime's rule too (a doorway that would close on the
 robot waits until it is clear, :meth:`~hybridnav.runtime.rules.RunRules.take_changes`); the
-info's ``world_changes`` lists those applied so far, each with its scheduled and applied time.
+env's :attr:`NavigationEnv.world_changes` lists those applied so far, each with its scheduled
+and applied time.
 """
 
 from __future__ import annotations
@@ -36,12 +39,11 @@ from dataclasses import dataclass
 from os import PathLike
 from typing import Any, SupportsFloat
 
-import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
-from gymnasium import spaces
 
-from hybridnav.app.build import build_experiment
+from hybridnav.envs.base import RobotEnv, as_array, reject_unknown_options
+from hybridnav.envs.spaces import AlphaEncoding, ObsArray
 from hybridnav.errors import HybridNavError, check_number
 from hybridnav.robot.sensing import sense_checkpoint
 from hybridnav.runtime.rules import (
@@ -54,11 +56,13 @@ from hybridnav.runtime.rules import (
     RunRules,
 )
 from hybridnav.signals import Checkpoints, Observation, Pose, SensoryInput, WheelSpeeds
-from hybridnav.world.files import resolve_world
+from hybridnav.world.files import load_world, resolve_world, with_start_goal
+from hybridnav.world.geometry import clearance, inside_solid, solid_geometry
+from hybridnav.world.model import World
 
-ObsArray = npt.NDArray[np.float32]
-D_MARGIN = 1.1
-"""d's bound over the world's diagonal: room for the sensed distance's relative noise."""
+RESET_OPTIONS = ("start", "goal", "world")
+RANDOM_ATTEMPTS = 200
+"""Draws of a random start and goal before giving up on a world with no room for them."""
 
 
 def remaining_path_m(pose: Pose, checkpoints: Checkpoints, index: int) -> float:
@@ -66,6 +70,24 @@ def remaining_path_m(pose: Pose, checkpoints: Checkpoints, index: int) -> float:
     ahead = checkpoints[index:]
     to_active = math.hypot(ahead[0, 0] - pose.x_m, ahead[0, 1] - pose.y_m)
     return to_active + float(np.sum(np.hypot(*np.diff(ahead, axis=0).T)))
+
+
+def free_points(
+    world: World, rng: np.random.Generator, n: int, clearance_m: float
+) -> npt.NDArray[np.float64]:
+    """``(k, 2)`` of ``n`` uniform draws in the bounds, those clear of every solid at t = 0 by
+    ``clearance_m`` (body and margin); ``k`` may be below ``n``."""
+    b = world.bounds
+    points = rng.uniform((b.x_min_m, b.y_min_m), (b.x_max_m, b.y_max_m), size=(n, 2))
+    geometry = solid_geometry(world)
+    bounds_xy = np.array([b.x_min_m, b.y_min_m, b.x_max_m, b.y_max_m])
+    inside = np.asarray(inside_solid(points, geometry, bounds_xy), dtype=bool)
+    free = ~inside & (clearance(points, geometry) >= clearance_m)
+    for moving in world.moving_obstacles:
+        # off the whole circle it travels: the robot starts and stops where it never passes
+        off_path = np.abs(np.hypot(*(points - moving.path.center_m).T) - moving.path.radius_m)
+        free &= off_path >= moving.radius_m + clearance_m
+    return np.asarray(points[free])
 
 
 @dataclass(slots=True)
@@ -76,6 +98,7 @@ class _Episode:
     rules: RunRules
     u_p: SensoryInput
     outcome: str | None = None
+    contact: bool = False
 
     @property
     def index(self) -> int:
@@ -90,7 +113,7 @@ class _Episode:
         return self.rules.checkpoints
 
 
-class NavigationEnv(gym.Env[ObsArray, ObsArray]):
+class NavigationEnv(RobotEnv):
     """Goal-directed navigation through one world: a policy maps (u_o, u_p) to wheel speeds.
 
     See the module docstring for the spaces, the reward and the episode's end.
@@ -109,11 +132,15 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
         progress_reward_per_m: reward per metre the remaining path shortens.
         contact_penalty: subtracted for each step in which the robot touches a surface.
         goal_bonus: added at the step that reaches the goal.
+        alpha_encoding: the checkpoint direction as ``angle`` (α / π) or ``sincos``.
+        distance_scale_m: the checkpoint distance the observation maps to 1/2.
+        random_start_goal: draw the start (and its heading) and the goal from the free space
+            at every reset, at least ``min_goal_distance_m`` apart and reachable.
+        min_goal_distance_m: the random goal's least distance from the random start.
+        free_clearance_m: how far a random start or goal keeps from every solid.
         render_mode: ``None`` or ``"rgb_array"`` (the world, the plan and the robot, drawn with
             matplotlib).
     """
-
-    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 8}  # noqa: RUF012
 
     def __init__(
         self,
@@ -125,29 +152,26 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
         progress_reward_per_m: float = 10.0,
         contact_penalty: float = 0.1,
         goal_bonus: float = 10.0,
+        alpha_encoding: AlphaEncoding = "angle",
+        distance_scale_m: float = 0.5,
+        random_start_goal: bool = False,
+        min_goal_distance_m: float = 0.3,
+        free_clearance_m: float = 0.04,
         render_mode: str | None = None,
     ) -> None:
-        from hybridnav.envs.config import compose_run_config
-
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise HybridNavError(f"render_mode: must be None or 'rgb_array', got {render_mode!r}")
-        self.render_mode = render_mode
         self.progress_reward_per_m = check_number(
             "progress_reward_per_m", progress_reward_per_m, ge=0
         )
         self.contact_penalty = check_number("contact_penalty", contact_penalty, ge=0)
         self.goal_bonus = check_number("goal_bonus", goal_bonus, ge=0)
-        self.cfg = compose_run_config(world, sim, overrides)
-        try:
-            resolve_world(str(self.cfg.world))
-        except HybridNavError as err:
-            raise HybridNavError(f"world: {err}") from err
-        experiment = build_experiment(self.cfg)
-        self.runtime = experiment.runtime
-        self.robot = experiment.robot
-        self.initial_world = experiment.world
-        self.sim = self.runtime.sim
-        self.settings = self.runtime.settings
+        if not isinstance(random_start_goal, bool):
+            raise HybridNavError(
+                f"random_start_goal: must be true or false, got {random_start_goal!r}"
+            )
+        self.random_start_goal = random_start_goal
+        self.min_goal_distance_m = check_number("min_goal_distance_m", min_goal_distance_m, ge=0)
+        self.free_clearance_m = check_number("free_clearance_m", free_clearance_m, ge=0)
+        super().__init__(world, sim, overrides, alpha_encoding, distance_scale_m, render_mode)
         for key in ("learn", "checkpoint_step_cap"):
             if getattr(self.settings, key):
                 # both are rules of the target reacher's tick, which the policy replaces
@@ -155,28 +179,12 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
                     f"runtime.{key}: the environment's policy replaces the target reacher, "
                     "whose tick this rule belongs to; leave it at its default"
                 )
-        self.step_ms = self._checked_step_ms(step_ms)
+        self.step_ms = self._checked_period_ms(
+            "step_ms", self.settings.avoid_period_ms if step_ms is None else step_ms
+        )
         self.horizon_ms = self._checked_horizon_ms(horizon_ms)
-
-        c_star = self.robot.max_wheel_speed_mps
-        self.action_space = spaces.Box(-c_star, c_star, shape=(2,), dtype=np.float32)
-        b = self.initial_world.bounds
-        self.max_distance_m = D_MARGIN * math.hypot(b.x_max_m - b.x_min_m, b.y_max_m - b.y_min_m)
-        n_ir = self.robot.n_ir
-        low = np.concatenate([np.zeros(n_ir), [-math.pi, 0.0]]).astype(np.float32)
-        high = np.concatenate([np.ones(n_ir), [math.pi, self.max_distance_m]]).astype(np.float32)
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self._worlds: dict[str, World] = {}
         self._episode: _Episode | None = None
-
-    def _checked_step_ms(self, step_ms: int | None) -> int:
-        if step_ms is None:
-            return self.settings.avoid_period_ms
-        check_number("step_ms", step_ms, gt=0, integer=True)
-        if step_ms % self.sim.substep_ms:
-            raise HybridNavError(
-                f"step_ms={step_ms} is not a multiple of sim.substep_ms={self.sim.substep_ms}"
-            )
-        return step_ms
 
     def _checked_horizon_ms(self, horizon_ms: int | None) -> int:
         if horizon_ms is None:
@@ -193,18 +201,22 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsArray, dict[str, Any]]:
-        """Place the robot at the world's start at t = 0, plan, and sense the first checkpoint.
+        """Place the robot at the start at t = 0, plan, and sense the first checkpoint.
 
-        ``seed`` seeds ``self.np_random``, from which the simulator's and the checkpoint
-        sensing's noise generators are spawned: the same seed and actions give the same
-        episode.  No options are read.
+        ``seed`` seeds ``self.np_random``, from which the random start and goal and the
+        simulator's and the checkpoint sensing's noise generators are drawn: the same seed,
+        options and actions give the same episode.  ``options`` may set ``start``, ``goal``
+        and ``world`` (see the module docstring); they hold for this episode only.
 
         Raises:
-            HybridNavError: the planner finds no way from the start to the goal.
+            HybridNavError: a bad option, naming it; the planner finds no way from the start
+                to the goal.
         """
         super().reset(seed=seed)
+        options = dict(options or {})
+        reject_unknown_options(options, RESET_OPTIONS)
+        world = self._episode_world(options)
         sim_rng, sense_rng = self.np_random.spawn(2)
-        world = self.initial_world
         obs = self.sim.reset(world, self.robot, world.start, sim_rng)
         rules = RunRules(self.runtime.planner, self.robot, self.settings, world, sense_rng)
         ep = _Episode(obs, rules, SensoryInput(0, 0))
@@ -221,10 +233,78 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
         self._sense(ep)
         return self._observation(ep), self._info(ep)
 
+    def _episode_world(self, options: Mapping[str, Any]) -> World:
+        """This episode's world, start and goal: the options, random draws, or the config's."""
+        world = self._world_option(options.get("world"))
+        start = options.get("start")
+        goal = options.get("goal")
+        if self.random_start_goal and (start is None or goal is None):
+            return self._random_start_goal(world, start, goal)
+        return self._placed(world, start, goal)
+
+    def _world_option(self, value: Any) -> World:
+        if value is None:
+            return self.initial_world
+        if isinstance(value, World):
+            return value
+        if not isinstance(value, str | PathLike):
+            raise HybridNavError(
+                f"options['world']: must be a world name, a path or a World, got {value!r}"
+            )
+        key = str(value)
+        if key not in self._worlds:
+            try:
+                world = load_world(resolve_world(key))
+                self.settings.check(self.sim.substep_ms, world)
+            except HybridNavError as err:
+                raise HybridNavError(f"options['world']: {err}") from err
+            self._worlds[key] = world
+        return self._worlds[key]
+
+    def _placed(self, world: World, start: Any, goal: Any) -> World:
+        pose = None
+        if start is not None:
+            xy = as_array(start, "start", 2, 3)
+            pose = Pose(float(xy[0]), float(xy[1]), float(xy[2]) if len(xy) == 3 else 0.0)
+        goal_m = None if goal is None else as_array(goal, "goal", 2)
+        for name, moved in (("start", pose is not None), ("goal", goal_m is not None)):
+            if moved:
+                try:
+                    with_start_goal(
+                        world, pose if name == "start" else None, goal_m if name == "goal" else None
+                    )
+                except HybridNavError as err:
+                    raise HybridNavError(f"options[{name!r}]: {err}") from err
+        return with_start_goal(world, pose, goal_m)
+
+    def _random_start_goal(self, world: World, start: Any, goal: Any) -> World:
+        """A start and goal drawn from the free space (the ones given are kept), reachable."""
+        rng = self.np_random
+        for _ in range(RANDOM_ATTEMPTS):
+            points = free_points(world, rng, 16, self.robot.radius_m + self.free_clearance_m)
+            if len(points) < 2:
+                continue
+            s = points[0] if start is None else as_array(start, "start", 2, 3)[:2]
+            far = np.hypot(*(points - s).T) >= self.min_goal_distance_m
+            if goal is None and not far.any():
+                continue
+            g = points[np.argmax(far)] if goal is None else as_array(goal, "goal", 2)
+            heading = float(rng.uniform(-math.pi, math.pi))
+            given = None if start is None else as_array(start, "start", 2, 3)
+            pose_xy = [*s, heading] if given is None or len(given) == 2 else list(given)
+            placed = self._placed(world, pose_xy, g)
+            plan = self.runtime.planner.plan(placed, placed.start, placed.goal_m)
+            if len(plan):
+                return placed
+        raise HybridNavError(
+            f"world: {world.source}: no reachable start and goal {self.min_goal_distance_m} m "
+            f"apart found in {RANDOM_ATTEMPTS} draws"
+        )
+
     def step(
         self, action: npt.NDArray[Any]
     ) -> tuple[ObsArray, SupportsFloat, bool, bool, dict[str, Any]]:
-        """Hold the wheel speeds ``action`` [m/s] for ``step_ms``, then sense."""
+        """Hold the wheel speeds ``action`` x c* for ``step_ms``, then sense."""
         ep = self._episode
         if ep is None:
             raise RuntimeError("step() before reset()")
@@ -235,6 +315,7 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
         checkpoints_before = ep.checkpoints
         index_before = ep.index
         contact = self._advance(ep, command)
+        ep.contact = contact
         if not np.array_equal(ep.checkpoints, checkpoints_before):
             index_before = 0  # a new plan starts from the robot: measure progress along it
         reward = -self.contact_penalty if contact else 0.0
@@ -269,20 +350,29 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
             ep.rules.world, ep.obs.pose, ep.checkpoints[ep.index :], self.robot.radius_m
         )
 
-    def close(self) -> None:
-        """Release the simulator backend (pybullet's client); calling it twice is harmless."""
-        self.sim.close()  # every backend's close() is idempotent (sim.contract checks it)
+    # -- what varies in length, outside the per-step info -----------------------------------
+
+    @property
+    def checkpoints(self) -> Checkpoints:
+        """``(k, 2)`` the plan in force [m] (its length changes when the planner replans)."""
+        return self._started().checkpoints.copy()
+
+    @property
+    def world(self) -> World:
+        """The episode's world as it is now (its start, goal and applied changes)."""
+        return self._started().rules.world
+
+    @property
+    def world_changes(self) -> list[dict[str, Any]]:
+        """The timed world changes applied so far, each with its scheduled and applied time."""
+        return [c.as_dict() for c in self._started().rules.changes]
+
+    def _started(self) -> _Episode:
+        if self._episode is None:
+            raise RuntimeError("reset() first")
+        return self._episode
 
     # -- the runtime's rules ----------------------------------------------------------------
-
-    def _command(self, action: Any) -> WheelSpeeds:
-        c = np.asarray(action, dtype=np.float64).reshape(-1)
-        if c.shape != (2,) or not np.all(np.isfinite(c)):
-            raise HybridNavError(
-                f"action: must be two finite wheel speeds (v_l, v_r) [m/s], got {action!r}"
-            )
-        c_star = self.robot.max_wheel_speed_mps
-        return WheelSpeeds.from_array(np.clip(c, -c_star, c_star))
 
     def _advance(self, ep: _Episode, command: WheelSpeeds) -> bool:
         """Hold ``command`` for one step, taking world changes when the rules say; any contact."""
@@ -333,25 +423,24 @@ class NavigationEnv(gym.Env[ObsArray, ObsArray]):
     # -- what the policy and the user see ---------------------------------------------------
 
     def _observation(self, ep: _Episode) -> ObsArray:
-        ir = np.clip(np.asarray(ep.obs.ir) / self.robot.ir_max_reading, 0.0, 1.0)
-        u_p = [
-            np.clip(ep.u_p.alpha_rad, -math.pi, math.pi),
-            np.clip(ep.u_p.d_m, 0.0, self.max_distance_m),
-        ]
-        # the float32 bounds round pi outward and the values inward: always within the space
-        return np.concatenate([ir, u_p]).astype(np.float32)
+        return self._encode(ep.obs, ep.u_p)
 
     def _info(self, ep: _Episode) -> dict[str, Any]:
+        """The same keys, types and shapes at every step (vector envs stack them)."""
         pose = ep.obs.pose
         return {
-            "t_ms": ep.obs.t_ms,
-            "outcome": ep.outcome,
+            "t_ms": int(ep.obs.t_ms),
+            "outcome": ep.outcome or "",
             "is_success": ep.outcome == REACHED,
             "pose": np.array([pose.x_m, pose.y_m, pose.heading_rad]),
-            "checkpoint_index": ep.index,
-            "checkpoints_m": ep.checkpoints.copy(),
-            "checkpoints_reached": ep.rules.checkpoints_reached,
-            "contacts": ep.rules.contacts,
-            "replans": ep.rules.replans,
-            "world_changes": [c.as_dict() for c in ep.rules.changes],
+            "goal_m": np.asarray(ep.rules.world.goal_m, dtype=np.float64).copy(),
+            "checkpoint_m": np.asarray(ep.checkpoints[ep.index], dtype=np.float64).copy(),
+            "checkpoint_index": int(ep.index),
+            "n_checkpoints": len(ep.checkpoints),
+            "checkpoints_reached": int(ep.rules.checkpoints_reached),
+            "contact": bool(ep.contact),
+            "contacts": int(ep.rules.contacts),
+            "replans": int(ep.rules.replans),
+            "world_changes": len(ep.rules.changes),
+            "path_length_m": float(ep.rules.path_length_m),
         }

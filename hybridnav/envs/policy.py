@@ -14,7 +14,11 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hybridnav.envs.navigation import NavigationEnv
+from hybridnav.control.avoid import NoAvoider
+from hybridnav.control.fusion import WeightedFusion
+from hybridnav.envs.base import RobotEnv
+from hybridnav.envs.reaching import ReachingEnv
+from hybridnav.envs.spaces import ObservationLayout, wheels_to_action
 from hybridnav.errors import HybridNavError
 from hybridnav.protocols import Fusion, ObstacleAvoider, TargetReacher
 from hybridnav.runtime.rules import avoidance
@@ -30,10 +34,8 @@ class HybridPolicy:
         reacher: target reaching, u_p -> c_p.
         avoider: obstacle avoidance, u_o (raw IR readings) -> c_o.
         fusion: c_p, c_o -> c.
-        n_ir: IR readings at the front of the observation.
-        ir_max_reading: the env's IR scale (observations hold readings / this).
+        layout: the env's observation layout, to read u_o and u_p back.
         reach_every_steps: recompute c_p every this many steps (reach period / step period).
-        max_wheel_speed_mps: c*, the action's bound.
     """
 
     def __init__(
@@ -41,19 +43,15 @@ class HybridPolicy:
         reacher: TargetReacher,
         avoider: ObstacleAvoider,
         fusion: Fusion,
-        n_ir: int,
-        ir_max_reading: float,
+        layout: ObservationLayout,
         reach_every_steps: int,
-        max_wheel_speed_mps: float,
     ) -> None:
         self.reacher = reacher
         self.avoider = avoider
         self._avoid = avoidance(avoider)
         self.fusion = fusion
-        self.n_ir = n_ir
-        self.ir_max_reading = ir_max_reading
+        self.layout = layout
         self.reach_every_steps = reach_every_steps
-        self.max_wheel_speed_mps = max_wheel_speed_mps
         self.reset()
 
     def reset(self) -> None:
@@ -62,21 +60,20 @@ class HybridPolicy:
         self._c_p = STOP
 
     def __call__(self, observation: npt.NDArray[Any]) -> npt.NDArray[np.float32]:
-        """The wheel speeds (v_l, v_r) [m/s] for one env step."""
-        obs = np.asarray(observation, dtype=np.float64)
+        """The action, (v_l, v_r) / c* in [-1, 1], for one env step."""
+        signals = self.layout.decode(observation)
         if self._steps % self.reach_every_steps == 0:
-            u_p = SensoryInput(float(obs[self.n_ir]), float(obs[self.n_ir + 1]))
+            u_p = SensoryInput(float(signals["alpha_rad"]), float(signals["distance_m"]))
             self._c_p = self.reacher.command(u_p)
         self._steps += 1
-        c_o = self._avoid(obs[: self.n_ir] * self.ir_max_reading, self._c_p)
+        c_o = self._avoid(signals["ir"], self._c_p)
         c = self.fusion.fuse(self._c_p, c_o).as_array()
-        c_star = self.max_wheel_speed_mps
-        return np.clip(c, -c_star, c_star).astype(np.float32)
+        return wheels_to_action(c, self.layout.max_wheel_speed_mps)
 
 
-def _navigation_env(env: Any) -> NavigationEnv:
+def _navigation_env(env: Any) -> RobotEnv:
     inner = getattr(env, "unwrapped", env)
-    if not isinstance(inner, NavigationEnv):
+    if not isinstance(inner, RobotEnv):
         raise HybridNavError(f"env: must be a hybridnav environment, got {type(inner).__name__}")
     return inner
 
@@ -84,8 +81,12 @@ def _navigation_env(env: Any) -> NavigationEnv:
 def hybrid_policy(env: Any, reacher: TargetReacher | None = None) -> HybridPolicy:
     """The architecture ``env`` was composed with (its reacher, avoider and fusion) as a policy.
 
+    In the reaching env (§3.1) the reacher drives alone, as in the protocol: no avoider, and
+    c = c_p (beta = 1).
+
     Args:
-        env: a :class:`NavigationEnv`, wrapped or not (``gymnasium.make`` wraps it).
+        env: a hybridnav env (:class:`NavigationEnv`, :class:`ReachingEnv`), wrapped or not
+            (``gymnasium.make`` wraps it).
         reacher: replaces the config's target reacher (e.g. a trained EKM).
 
     Raises:
@@ -98,15 +99,14 @@ def hybrid_policy(env: Any, reacher: TargetReacher | None = None) -> HybridPolic
         check_reacher_model(nav.cfg)
         reacher = nav.runtime.reacher
     settings = nav.settings
+    alone = isinstance(nav, ReachingEnv)
     return HybridPolicy(
         reacher=reacher,
-        avoider=nav.runtime.avoider,
-        fusion=nav.runtime.fusion,
-        n_ir=nav.robot.n_ir,
-        ir_max_reading=nav.robot.ir_max_reading,
+        avoider=NoAvoider() if alone else nav.runtime.avoider,
+        fusion=WeightedFusion(beta=1.0) if alone else nav.runtime.fusion,
+        layout=nav.layout,
         # a step longer than the reach period recomputes c_p at every step
         reach_every_steps=max(settings.reach_period_ms // nav.step_ms, 1),
-        max_wheel_speed_mps=nav.robot.max_wheel_speed_mps,
     )
 
 

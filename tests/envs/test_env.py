@@ -19,7 +19,7 @@ from hybridnav.envs import NavigationEnv, ekm_policy, hybrid_policy
 from hybridnav.errors import HybridNavError
 from hybridnav.resources import data_dir
 
-THREE_ROOMS = "hybridnav/ThreeRooms-v0"
+THREE_ROOMS = "hybridnav/ThreeRooms-v1"
 N_IR = 8
 C_STAR = 0.16  # conf/robot/khepera.yaml
 
@@ -42,7 +42,8 @@ def run_episode(
 
 
 def constant(left_mps: float, right_mps: float) -> Callable[[np.ndarray], np.ndarray]:
-    command = np.array([left_mps, right_mps], dtype=np.float32)
+    """The action that commands these wheel speeds [m/s]."""
+    command = np.array([left_mps / C_STAR, right_mps / C_STAR], dtype=np.float32)
     return lambda obs: command
 
 
@@ -84,16 +85,16 @@ def test_every_id_makes_an_env_in_its_world(env_id: str) -> None:
     env = gym.make(env_id)
     obs, info = env.reset(seed=0)
     assert obs in env.observation_space
-    assert env.unwrapped.initial_world.name == hybridnav.envs.ENVS[env_id]["world"]  # type: ignore[attr-defined]
-    assert info["outcome"] is None
+    assert env.unwrapped.initial_world.name == hybridnav.envs.ENVS[env_id][1]["world"]  # type: ignore[attr-defined]
+    assert not info.get("outcome")
     env.close()
 
 
 @pytest.mark.parametrize(
     "code",
     [
-        "import gymnasium as gym; env = gym.make('hybridnav.envs:hybridnav/ThreeRooms-v0')",
-        "import gymnasium as gym, hybridnav.envs; env = gym.make('hybridnav/ThreeRooms-v0')",
+        "import gymnasium as gym; env = gym.make('hybridnav.envs:hybridnav/ThreeRooms-v1')",
+        "import gymnasium as gym, hybridnav.envs; env = gym.make('hybridnav/ThreeRooms-v1')",
     ],
     ids=["module-prefixed-id", "import-then-id"],
 )
@@ -105,7 +106,7 @@ def test_make_works_in_a_fresh_interpreter(code: str) -> None:
         [sys.executable, "-W", "error", "-c", script], capture_output=True, text=True, timeout=120
     )
     assert result.returncode == 0, result.stderr
-    assert result.stdout.strip() == f"({N_IR + 2},)"
+    assert result.stdout.strip() == f"({N_IR + 4},)"
 
 
 def test_importing_the_package_stays_light() -> None:
@@ -119,32 +120,33 @@ def test_importing_the_package_stays_light() -> None:
     assert result.stdout.strip() == "[]"
 
 
-def test_spaces_are_the_wheel_speeds_and_u_o_then_u_p() -> None:
+def test_spaces_are_normalised_wheel_speeds_and_u_o_u_p_wheels() -> None:
     env = NavigationEnv(world="three_rooms")
     assert isinstance(env.action_space, gym.spaces.Box)
     assert isinstance(env.observation_space, gym.spaces.Box)
     assert env.action_space.shape == (2,)
     assert env.action_space.dtype == np.float32
-    np.testing.assert_allclose(env.action_space.high, [C_STAR, C_STAR])
-    np.testing.assert_allclose(env.action_space.low, [-C_STAR, -C_STAR])
+    np.testing.assert_array_equal(env.action_space.high, [1.0, 1.0])
+    np.testing.assert_array_equal(env.action_space.low, [-1.0, -1.0])
     space = env.observation_space
-    assert space.shape == (N_IR + 2,)
+    assert space.shape == (N_IR + 4,)
     assert space.dtype == np.float32
     np.testing.assert_array_equal(space.low[:N_IR], 0.0)
-    np.testing.assert_array_equal(space.high[:N_IR], 1.0)
-    assert space.low[N_IR] == pytest.approx(-math.pi)
-    assert space.high[N_IR] == pytest.approx(math.pi)
-    assert space.high[N_IR + 1] == pytest.approx(1.1 * math.hypot(1.5, 0.5))
+    np.testing.assert_array_equal(space.high, 1.0)
+    np.testing.assert_array_equal(space.low[N_IR:], [-1.0, 0.0, -1.0, -1.0])
     # at the start: nothing within IR range, the west doorway's approach (0.44, 0.35) ahead left
     obs, info = env.reset(seed=0)
     np.testing.assert_array_equal(obs[:N_IR], 0.0)
     dx, dy = 0.44 - 0.12, 0.35 - 0.12
-    assert obs[N_IR] == pytest.approx(math.atan2(dy, dx), abs=0.05)
-    assert obs[N_IR + 1] == pytest.approx(math.hypot(dx, dy), rel=0.05)
+    assert obs[N_IR] * math.pi == pytest.approx(math.atan2(dy, dx), abs=0.05)
+    d = math.hypot(dx, dy)
+    assert obs[N_IR + 1] == pytest.approx(d / (d + 0.5), rel=0.05)
+    np.testing.assert_array_equal(obs[N_IR + 2 :], 0.0)  # at rest
     np.testing.assert_allclose(  # in and out of each doorway (planner.doorway_approach_m)
-        info["checkpoints_m"],
+        env.checkpoints,
         [[0.44, 0.35], [0.56, 0.35], [0.94, 0.13], [1.06, 0.13], [1.35, 0.15]],
     )
+    np.testing.assert_allclose(info["checkpoint_m"], [0.44, 0.35])
 
 
 def test_observations_stay_within_the_space_under_random_actions() -> None:
@@ -152,7 +154,7 @@ def test_observations_stay_within_the_space_under_random_actions() -> None:
     env.action_space.seed(3)
     obs, _ = env.reset(seed=3)
     seen = [obs]
-    backward = np.array([-C_STAR, -C_STAR], dtype=np.float32)
+    backward = np.array([-1.0, -1.0], dtype=np.float32)
     for i in range(240):
         # back into the wall first, so the IR readings cover their range, then at random
         action = backward if i < 16 else env.action_space.sample()
@@ -202,7 +204,7 @@ def test_the_architecture_reaches_the_goal_and_terminates() -> None:
     assert info["is_success"]
     assert info["checkpoints_reached"] == 5
     assert info["contacts"] == 0
-    assert observations[-1][N_IR + 1] < 0.005  # the paper's 5 mm
+    assert observations[-1][N_IR + 1] < 0.005 / 0.5  # the paper's 5 mm, squashed
     # every metre of the plan pays 10, the goal 10 more
     plan = np.array([[0.12, 0.12], [0.44, 0.35], [0.56, 0.35], [0.94, 0.13], [1.06, 0.13],
                      [1.35, 0.15]])  # fmt: skip
@@ -232,7 +234,7 @@ def test_step_ms_sets_the_control_period() -> None:
 
 
 def test_a_closing_doorway_makes_the_planner_replan() -> None:
-    env = gym.make("hybridnav/ThreeRoomsChanging-v0")
+    env = gym.make("hybridnav/ThreeRoomsChanging-v1")
     _, _, terminated, _, info = run_episode(env, hybrid_policy(env), seed=0)
     assert terminated
     assert info["outcome"] == "reached"
@@ -260,9 +262,9 @@ def test_an_unreachable_goal_at_reset_names_the_world(sealed_world: Path) -> Non
 def test_moving_toward_the_checkpoint_pays_and_away_costs() -> None:
     env = NavigationEnv(world="open_field", overrides=["robot.noise=false"])  # goal 0.5 m ahead
     env.reset(seed=0)
-    toward = [float(env.step(np.array([C_STAR, C_STAR], np.float32))[1]) for _ in range(8)]
+    toward = [float(env.step(np.array([1.0, 1.0], np.float32))[1]) for _ in range(8)]
     env.reset(seed=0)
-    away = [float(env.step(np.array([-C_STAR, -C_STAR], np.float32))[1]) for _ in range(8)]
+    away = [float(env.step(np.array([-1.0, -1.0], np.float32))[1]) for _ in range(8)]
     assert all(r > 0.0 for r in toward)
     assert all(r < 0.0 for r in away)
     # 10 per metre; after 1 s the motors' 0.2 s lag has settled at c*
@@ -278,7 +280,9 @@ def test_pressing_against_a_wall_costs_the_contact_penalty() -> None:
     assert rewards[-1] == pytest.approx(-0.5, abs=0.01)  # stopped at the wall behind
 
 
-def test_actions_outside_the_box_are_clipped_to_c_star(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_actions_are_scaled_by_c_star_and_clipped_to_the_box(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     # the backend's motors saturate at c* too, so an unclipped command would move the robot
     # the same: what is checked is the command the env hands the backend
     env = NavigationEnv(world="open_field", overrides=["robot.noise=false"])
@@ -291,12 +295,12 @@ def test_actions_outside_the_box_are_clipped_to_c_star(monkeypatch: pytest.Monke
         return advance(duration_ms, command)
 
     monkeypatch.setattr(env.sim, "advance", recording_advance)
-    inside, edge = float(np.float32(0.05)), float(np.float32(C_STAR))  # float32 rounds c* in
+    half = float(np.float32(0.5))
     for action, command in [
         ((5.0, 5.0), (c_star, c_star)),
-        ((-5.0, inside), (-c_star, inside)),
-        ((inside, -1e6), (inside, -c_star)),
-        ((C_STAR, -C_STAR), (edge, -edge)),  # within the box: passed on unchanged
+        ((-5.0, half), (-c_star, half * c_star)),
+        ((half, -1e6), (half * c_star, -c_star)),
+        ((1.0, -1.0), (c_star, -c_star)),  # the box's corner: c* exactly
     ]:
         env.reset(seed=0)
         handed.clear()
@@ -306,7 +310,7 @@ def test_actions_outside_the_box_are_clipped_to_c_star(monkeypatch: pytest.Monke
     env.reset(seed=0)
     out_of_box = env.step(np.array([5.0, -5.0], np.float32))
     env.reset(seed=0)
-    clipped = env.step(np.array([c_star, -c_star]))  # float64: c* itself
+    clipped = env.step(np.array([1.0, -1.0]))
     np.testing.assert_array_equal(out_of_box[0], clipped[0])
     np.testing.assert_array_equal(out_of_box[4]["pose"], clipped[4]["pose"])
 
@@ -406,6 +410,9 @@ def test_rgb_array_frames_show_the_world() -> None:
         ({"goal_bonus": "lots"}, "goal_bonus: must be a number"),
         ({"progress_reward_per_m": math.nan}, "progress_reward_per_m"),
         ({"render_mode": "human"}, "render_mode"),
+        ({"alpha_encoding": "degrees"}, "alpha_encoding: must be 'angle' or 'sincos'"),
+        ({"distance_scale_m": 0.0}, "distance_scale_m: must be > 0"),
+        ({"random_start_goal": "yes"}, "random_start_goal: must be true or false"),
         # the reach tick's rules: the policy replaces the reacher they belong to
         ({"overrides": ["runtime.learn=true"]}, "runtime.learn: the environment's policy"),
         ({"overrides": ["runtime.checkpoint_step_cap=30"]}, "runtime.checkpoint_step_cap"),
@@ -425,7 +432,7 @@ def test_bad_kwargs_through_make_name_the_field() -> None:
 def test_a_bad_action_names_it() -> None:
     env = NavigationEnv()
     env.reset(seed=0)
-    with pytest.raises(HybridNavError, match="action: must be two finite wheel speeds"):
+    with pytest.raises(HybridNavError, match="action: must be two finite numbers"):
         env.step(np.array([np.nan, 0.0], dtype=np.float32))
     with pytest.raises(HybridNavError, match="action"):
         env.step(np.zeros(3, dtype=np.float32))
@@ -464,14 +471,15 @@ def test_a_doorway_closing_on_the_robot_waits_until_it_is_clear(tmp_path: Path, 
         env.reset(seed=0)
         xs, infos = [], []
         for _ in range(24):  # 3 s east at 0.1 m/s
-            _, _, terminated, truncated, info = env.step(np.array([0.1, 0.1], dtype=np.float32))
+            _, _, terminated, truncated, info = env.step(constant(0.1, 0.1)(None))  # type: ignore[arg-type]
             xs.append(info["pose"][0])
             infos.append(info)
             assert not terminated
             assert not truncated
         assert xs[-1] > 1.2  # free to drive on, through the doorway
         assert infos[-1]["contacts"] == 0  # the doorway never closed on it
-        (change,) = infos[-1]["world_changes"]
+        assert infos[-1]["world_changes"] == 1
+        (change,) = env.world_changes
         assert (change["t_ms"], change["action"], change["target"]) == (128, "close", "lower")
         assert change["applied_t_ms"] > 128
         assert change["applied_t_ms"] % 128 == 0

@@ -1,0 +1,376 @@
+"""ReachingEnv: the paper's §3.1 target-reaching test as a gymnasium task.
+
+The robot starts at rest at the origin of the obstacle-free field, facing +x, and is given
+``targets_per_episode`` random targets in turn, uniform over a disc of ``target_disc_radius_m``
+(the protocol's test disc, 0.5 m), each from where it stopped for the last.  Each step holds
+the action for one target-reaching tick (1.024 s by default, the period the EKM commands at).
+
+A target ends by the protocol's rules (:class:`~hybridnav.trials.protocol.ProtocolSettings`):
+when its stop rule fires before a tick (``coast``: the point where the robot would come to rest
+if told 0 now is within ``stop_radius_m`` of the sensed target), when the robot has stopped by
+itself (both wheels slower than ``stop_speed_mps`` after a tick: the policy came to rest), or
+after ``step_cap`` ticks (capped).  The robot then coasts with c = 0 until it is at rest, and
+the distance to the target at rest is its positioning error epsilon_i (Eq. 11).  The episode
+ends after its last target: terminated, or truncated if the step cap ended it.
+
+The env keeps each target's outcomes as the protocol's test does (:meth:`ReachingEnv.outcomes`):
+E, P(epsilon) and T(epsilon) come from :class:`~hybridnav.trials.assessment.ReachingMetrics`,
+the functions ``hnav eval`` reports with.
+
+Reward per step: ``progress_reward_per_m`` x the metres the distance to the target shrank,
+minus ``time_penalty``; at a target's end, minus ``rest_penalty_per_m`` x epsilon_i.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from os import PathLike
+from typing import Any, SupportsFloat
+
+import numpy as np
+import numpy.typing as npt
+
+from hybridnav.envs.base import RobotEnv, as_array, reject_unknown_options
+from hybridnav.envs.spaces import AlphaEncoding, ObsArray
+from hybridnav.errors import HybridNavError, check_number
+from hybridnav.robot.sensing import sense_checkpoint
+from hybridnav.signals import STOP, FloatArray, Observation, Pose, SensoryInput
+from hybridnav.trials.assessment import ReachingMetrics, TargetOutcomes
+from hybridnav.trials.protocol import DEFAULT_EPSILONS_M, STOP_RULES, disc_targets
+from hybridnav.world.files import with_start_goal
+
+RESET_OPTIONS = ("start", "targets")
+COAST_CHUNKS = 256
+"""Avoidance periods a robot may coast to rest for (33 s: the lag decays long before)."""
+ORIGIN = Pose(0.0, 0.0, 0.0)
+
+
+@dataclass(slots=True)
+class _Target:
+    """One target's approach, tracked every avoidance period as the protocol's test does."""
+
+    xy_m: FloatArray
+    leg_m: float
+    epsilons_m: FloatArray
+    start_m: float
+    chunks: int = 0
+    ticks: int = 0
+    best_m: float = math.inf
+    first_steps: FloatArray = field(default_factory=lambda: np.empty(0))
+
+    def __post_init__(self) -> None:
+        self.best_m = self.start_m
+        self.first_steps = np.where(self.start_m < self.epsilons_m, 0.0, np.inf)
+
+    def track(self, distance_m: float, chunks_per_step: int) -> None:
+        self.chunks += 1
+        if distance_m < self.best_m:
+            self.best_m = distance_m
+            newly = (distance_m < self.epsilons_m) & np.isinf(self.first_steps)
+            self.first_steps[newly] = self.chunks / chunks_per_step
+
+
+@dataclass(slots=True)
+class _Episode:
+    obs: Observation
+    targets_m: FloatArray
+    u_p: SensoryInput = field(default_factory=lambda: SensoryInput(0.0, 0.0))
+    index: int = 0
+    target: _Target | None = None
+    done: list[tuple[float, float, FloatArray, int, bool, float]] = field(default_factory=list)
+    over: bool = False
+    capped_last: bool = False
+
+
+class ReachingEnv(RobotEnv):
+    """§3.1's target reaching: random targets in the open field, each until the robot stops.
+
+    See the module docstring for the rules.
+
+    Args:
+        world: an obstacle-free world (default ``open_field``, the protocol's).
+        sim, overrides: as for :class:`~hybridnav.envs.navigation.NavigationEnv`.
+        targets_per_episode: targets given in turn before the episode ends (the protocol's
+            test: 50).
+        target_disc_radius_m: targets are uniform over a disc of this radius about the origin.
+        step_ms: how long each action is held; default ``runtime.reach_period_ms`` (1024 ms).
+        step_cap: a target ends after this many steps (the protocol's ``test_step_cap``).
+        stop_rule, stop_radius_m, stop_speed_mps: the protocol's stop rule and rest speed.
+        epsilons_m: the epsilons P and T are reported for.
+        progress_reward_per_m, time_penalty, rest_penalty_per_m: the reward's terms.
+        success_tolerance_m: an episode is a success if every target's epsilon_i is below this.
+        alpha_encoding, distance_scale_m, render_mode: as for ``NavigationEnv``.
+    """
+
+    def __init__(
+        self,
+        world: str | PathLike[str] | None = "open_field",
+        sim: str | Mapping[str, Any] | None = None,
+        overrides: Sequence[str] = (),
+        targets_per_episode: int = 1,
+        target_disc_radius_m: float = 0.5,
+        step_ms: int | None = None,
+        step_cap: int = 50,
+        stop_rule: str = "coast",
+        stop_radius_m: float = 0.002,
+        stop_speed_mps: float = 0.001,
+        epsilons_m: Sequence[float] = DEFAULT_EPSILONS_M,
+        progress_reward_per_m: float = 10.0,
+        time_penalty: float = 0.05,
+        rest_penalty_per_m: float = 100.0,
+        success_tolerance_m: float = 0.005,
+        alpha_encoding: AlphaEncoding = "angle",
+        distance_scale_m: float = 0.5,
+        render_mode: str | None = None,
+    ) -> None:
+        check_number("targets_per_episode", targets_per_episode, ge=1, integer=True)
+        check_number("step_cap", step_cap, ge=1, integer=True)
+        for name, value in (
+            ("target_disc_radius_m", target_disc_radius_m),
+            ("stop_radius_m", stop_radius_m),
+            ("stop_speed_mps", stop_speed_mps),
+            ("success_tolerance_m", success_tolerance_m),
+        ):
+            check_number(name, value, gt=0)
+        for name, value in (
+            ("progress_reward_per_m", progress_reward_per_m),
+            ("time_penalty", time_penalty),
+            ("rest_penalty_per_m", rest_penalty_per_m),
+        ):
+            check_number(name, value, ge=0)
+        if stop_rule not in STOP_RULES:
+            raise HybridNavError(
+                f"stop_rule: must be one of {', '.join(STOP_RULES)}, got {stop_rule!r}"
+            )
+        eps = np.asarray(epsilons_m, dtype=np.float64).reshape(-1)
+        if not len(eps) or np.any(~np.isfinite(eps) | (eps <= 0)) or np.any(np.diff(eps) <= 0):
+            raise HybridNavError(f"epsilons_m: must be positive and increasing, got {epsilons_m!r}")
+        super().__init__(world, sim, overrides, alpha_encoding, distance_scale_m, render_mode)
+        if self.initial_world.moving_obstacles or self.initial_world.changes:
+            raise HybridNavError(
+                f"world: {self.initial_world.source}: the reaching test's world must not have "
+                "moving obstacles or timed changes"
+            )
+        self.targets_per_episode = int(targets_per_episode)
+        self.target_disc_radius_m = float(target_disc_radius_m)
+        self.step_ms = self._checked_period_ms(
+            "step_ms", self.settings.reach_period_ms if step_ms is None else step_ms
+        )
+        self.chunk_ms = self.settings.avoid_period_ms
+        if self.step_ms % self.chunk_ms:
+            raise HybridNavError(
+                f"step_ms={self.step_ms} is not a multiple of runtime.avoid_period_ms={self.chunk_ms}"
+            )
+        # T(epsilon) counts reach ticks, whatever the env's step
+        self.chunks_per_tick = self.settings.reach_period_ms // self.chunk_ms
+        self.step_cap = int(step_cap)
+        self.stop_rule = stop_rule
+        self.stop_radius_m = float(stop_radius_m)
+        self.stop_speed_mps = float(stop_speed_mps)
+        self.epsilons_m = eps
+        self.progress_reward_per_m = float(progress_reward_per_m)
+        self.time_penalty = float(time_penalty)
+        self.rest_penalty_per_m = float(rest_penalty_per_m)
+        self.success_tolerance_m = float(success_tolerance_m)
+        from hybridnav.sim.kinematic import packed_robot
+
+        self._packed_robot = packed_robot(self.robot, "slide")
+        self._sense_rng = np.random.default_rng()
+        self._episode: _Episode | None = None
+
+    # -- gymnasium API ----------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[ObsArray, dict[str, Any]]:
+        """At rest at the origin facing +x (or ``options["start"]``), with new random targets.
+
+        ``options["targets"]`` ``(k, 2)`` gives the episode's targets instead (e.g. the
+        protocol's test targets), ``options["start"]`` ``[x, y(, heading)]`` the start pose.
+        """
+        super().reset(seed=seed)
+        options = dict(options or {})
+        reject_unknown_options(options, RESET_OPTIONS)
+        if "targets" in options:
+            raw = np.asarray(options["targets"], dtype=np.float64)
+            targets = as_array(raw, "targets", *range(2, 2 * 10_000 + 1, 2)).reshape(-1, 2)
+        else:
+            targets = disc_targets(
+                self.np_random, self.targets_per_episode, self.target_disc_radius_m
+            )
+        start = ORIGIN
+        if "start" in options:
+            xy = as_array(options["start"], "start", 2, 3)
+            start = Pose(float(xy[0]), float(xy[1]), float(xy[2]) if len(xy) == 3 else 0.0)
+        world = self.initial_world
+        try:
+            world = with_start_goal(world, start, None)
+            for t in targets:
+                with_start_goal(world, None, t)
+        except HybridNavError as err:
+            raise HybridNavError(f"options: {err}") from err
+        sim_rng, self._sense_rng = self.np_random.spawn(2)
+        obs = self.sim.reset(world, self.robot, start, sim_rng)
+        ep = _Episode(obs, targets)
+        self._episode = ep
+        self._begin(ep, np.asarray(start.xy_m, dtype=np.float64))
+        return self._encode(ep.obs, ep.u_p), self._info(ep, ended=None, contact=False)
+
+    def step(
+        self, action: npt.NDArray[Any]
+    ) -> tuple[ObsArray, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Hold ``action`` x c* for ``step_ms``; end the target if the protocol's rules say."""
+        ep = self._episode
+        if ep is None:
+            raise RuntimeError("step() before reset()")
+        if ep.over or ep.target is None:
+            raise RuntimeError("step() after the episode ended; call reset()")
+        command = self._command(action)
+        target = ep.target
+        before_m = self._distance_m(ep)
+        target.ticks += 1
+        contact = self._hold(ep, command, self.step_ms // self.chunk_ms)
+        after_m = self._distance_m(ep)
+        reward = self.progress_reward_per_m * (before_m - after_m) - self.time_penalty
+        self._sense(ep)
+        ended = None
+        wheels = ep.obs.wheels
+        at_rest = max(abs(wheels.left_mps), abs(wheels.right_mps)) < self.stop_speed_mps
+        stopped = at_rest or self._stop_fires(ep)
+        if stopped or target.ticks >= self.step_cap:
+            ended = self._end(ep, capped=not stopped)
+            reward -= self.rest_penalty_per_m * ended
+            self._next(ep)
+        terminated = ep.over and not ep.capped_last
+        truncated = ep.over and ep.capped_last
+        return (
+            self._encode(ep.obs, ep.u_p),
+            float(reward),
+            terminated,
+            truncated,
+            self._info(ep, ended, contact),
+        )
+
+    def render(self) -> npt.NDArray[np.uint8] | None:
+        """An RGB frame ``(H, W, 3)`` of the field, the target and the robot (``rgb_array``)."""
+        if self.render_mode is None:
+            return None
+        ep = self._episode
+        if ep is None:
+            raise RuntimeError("render() before reset()")
+        from hybridnav.envs.render import draw_frame
+
+        ahead = ep.targets_m[min(ep.index, len(ep.targets_m) - 1) :]
+        return draw_frame(self.initial_world, ep.obs.pose, ahead, self.robot.radius_m)
+
+    # -- the protocol's rules ---------------------------------------------------------------
+
+    def _begin(self, ep: _Episode, previous_m: FloatArray) -> None:
+        """Give target ``ep.index``; end it at once while the stop rule already holds."""
+        while ep.index < len(ep.targets_m):
+            xy = ep.targets_m[ep.index]
+            ep.target = _Target(
+                xy_m=xy,
+                leg_m=float(np.hypot(*(xy - previous_m))),
+                epsilons_m=self.epsilons_m,
+                start_m=self._distance_m(ep, xy),
+            )
+            self._sense(ep)
+            if not self._stop_fires(ep):
+                return
+            self._end(ep, capped=False)
+            previous_m = xy
+            ep.index += 1
+        ep.over = True
+
+    def _next(self, ep: _Episode) -> None:
+        assert ep.target is not None
+        previous = ep.target.xy_m
+        ep.index += 1
+        self._begin(ep, previous)
+
+    def _distance_m(self, ep: _Episode, xy_m: FloatArray | None = None) -> float:
+        xy = ep.target.xy_m if xy_m is None and ep.target is not None else xy_m
+        assert xy is not None
+        pose = ep.obs.pose
+        return math.hypot(float(xy[0]) - pose.x_m, float(xy[1]) - pose.y_m)
+
+    def _sense(self, ep: _Episode) -> None:
+        assert ep.target is not None
+        ep.u_p = sense_checkpoint(
+            ep.obs.pose, ep.target.xy_m, self.robot, self._sense_rng.standard_normal(2)
+        )
+
+    def _stop_fires(self, ep: _Episode) -> bool:
+        """The protocol's stop rule on the sensed target (checked before each tick)."""
+        u_p = ep.u_p
+        if self.stop_rule != "coast":
+            return u_p.d_m < self.stop_radius_m
+        from hybridnav.trials import _kernel as kernel
+
+        body_x, body_y = u_p.d_m * math.cos(u_p.alpha_rad), u_p.d_m * math.sin(u_p.alpha_rad)
+        w = ep.obs.wheels
+        rest_x, rest_y = kernel._rest_point(w.left_mps, w.right_mps, self._packed_robot)
+        return math.hypot(body_x - rest_x, body_y - rest_y) < self.stop_radius_m
+
+    def _hold(self, ep: _Episode, command: Any, chunks: int) -> bool:
+        assert ep.target is not None
+        contact = False
+        for _ in range(chunks):
+            ep.obs = self.sim.advance(self.chunk_ms, command)
+            contact |= ep.obs.contact
+            ep.target.track(self._distance_m(ep), self.chunks_per_tick)
+        return contact
+
+    def _end(self, ep: _Episode, capped: bool) -> float:
+        """Coast to rest and record the target; its epsilon_i [m]."""
+        target = ep.target
+        assert target is not None
+        for _ in range(COAST_CHUNKS):
+            w = ep.obs.wheels
+            if max(abs(w.left_mps), abs(w.right_mps)) < self.stop_speed_mps:
+                break
+            self._hold(ep, STOP, 1)
+        final_m = self._distance_m(ep)
+        ep.done.append(
+            (final_m, target.best_m, target.first_steps.copy(), target.ticks, capped, target.leg_m)
+        )
+        ep.capped_last = capped
+        return final_m
+
+    # -- what the user reads ----------------------------------------------------------------
+
+    def outcomes(self) -> TargetOutcomes:
+        """The episode's ended targets as the protocol's test records them."""
+        done = self._episode.done if self._episode is not None else []
+        out = TargetOutcomes.empty(len(done), len(self.epsilons_m))
+        for i, (final, best, first, ticks, capped, leg) in enumerate(done):
+            out.final_m[i], out.closest_m[i], out.first_steps[i] = final, best, first
+            out.ticks[i], out.capped[i], out.legs_m[i] = ticks, float(capped), leg
+        return out
+
+    def metrics(self) -> ReachingMetrics:
+        """E, P(epsilon), T(epsilon) and the capped fraction of the episode's ended targets."""
+        return ReachingMetrics.of([self.outcomes()])
+
+    def _info(self, ep: _Episode, ended: float | None, contact: bool) -> dict[str, Any]:
+        """The same keys, types and shapes at every step (vector envs stack them)."""
+        target = ep.target
+        pose = ep.obs.pose
+        finals = [d[0] for d in ep.done]
+        success = ep.over and all(f < self.success_tolerance_m for f in finals)
+        return {
+            "t_ms": int(ep.obs.t_ms),
+            "pose": np.array([pose.x_m, pose.y_m, pose.heading_rad]),
+            "target_m": np.asarray(target.xy_m if target is not None else (0.0, 0.0)).copy(),
+            "target_index": int(ep.index),
+            "targets_done": len(ep.done),
+            "target_ended": ended is not None,
+            # the last ended target's (0 before any): no NaN, so equal steps compare equal
+            "positioning_error_m": float(ep.done[-1][0]) if ep.done else 0.0,
+            "capped": bool(ep.done[-1][4]) if ep.done else False,
+            "contact": bool(contact),
+            "is_success": bool(success),
+        }
