@@ -2,7 +2,7 @@
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: help demo test test-full cluster cluster-venv lint layers type format bench bench-all results-pybullet clean docs
+.PHONY: help demo test test-full cluster cluster-venv rl rl-venv compare lint layers type format bench bench-all results-pybullet clean docs
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-10s %s\n", $$1, $$2}'
@@ -24,6 +24,17 @@ cluster:  ## the Ray and submitit-local sweeps of docs/sweeps.md, in a venv of t
 
 cluster-venv:  ## just make .venv-cluster (CI makes it while the main tests run)
 	python3 -m venv .venv-cluster && .venv-cluster/bin/pip install -q --no-compile -e ".[ray,slurm,test]"
+
+rl:  ## the RL rows: SB3's checker, its VecEnvs, PPO/SAC training and the RL leaderboard smoke, in .venv-rl
+	test -x .venv-rl/bin/pytest || $(MAKE) rl-venv
+	HNAV_REQUIRE_RL=1 .venv-rl/bin/pytest -n 0 -m rl -rs tests/leaderboard/test_rl.py
+
+rl-venv:  ## just make .venv-rl: PyTorch's CPU build first (2.13.0 here), then the rl extra
+	python3 -m venv .venv-rl && .venv-rl/bin/pip install -q --no-compile torch==2.13.0 && .venv-rl/bin/pip install -q --no-compile -e ".[rl,test]"
+
+compare:  ## the whole leaderboard (results/compare), RL included: needs .venv-rl
+	test -x .venv-rl/bin/hnav || $(MAKE) rl-venv
+	.venv-rl/bin/hnav compare
 
 type:  ## mypy strict on hybridnav/
 	$(BIN)/mypy
@@ -54,5 +65,5 @@ docs:  ## build the documentation site into site/ (mkdocs build --strict), insta
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
 clean:  ## remove the venvs, caches and results (but the committed paper, benchmarks, pybullet)
-	rm -rf $(VENV) .venv-cluster .pytest_cache .ruff_cache build dist
-	find results -mindepth 1 -maxdepth 1 ! -name paper ! -name benchmarks ! -name pybullet -exec rm -rf {} + 2>/dev/null || true
+	rm -rf $(VENV) .venv-cluster .venv-rl .pytest_cache .ruff_cache build dist
+	find results -mindepth 1 -maxdepth 1 ! -name paper ! -name benchmarks ! -name pybullet ! -name navigation ! -name compare -exec rm -rf {} + 2>/dev/null || true

@@ -81,6 +81,7 @@ nav:
       - The pybullet backend: pybullet.md
       - Sweeps and clusters: sweeps.md
       - The gymnasium environment: gymnasium.md
+      - The leaderboard: compare.md
       - Writing a plugin: plugins.md
   - Files:
       - File formats: file-formats.md
@@ -97,3 +98,4 @@ nav:
       - Result files: reference/io.md
       - Contracts: reference/contracts.md
       - Gymnasium: reference/envs.md
+      - The leaderboard: reference/leaderboard.md

@@ -240,6 +240,31 @@ def reproduce(ctx: typer.Context) -> None:
     typer.echo(f"wrote {len(written)} files into {report.parent}; the report: {report}")
 
 
+_COMPARE_KEPT = (
+    "the models and policies trained so far stay in out_dir/models and are reused; the report "
+    "and results there before are as they were; hnav compare picks up from the models"
+)
+
+
+@app.command(context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
+def compare(ctx: typer.Context) -> None:
+    """The leaderboard: the EKMs, classic, oracle, DWA and RL controllers on the same tasks.
+
+    Trains what out_dir/models does not keep (the EKMs; PPO and SAC need the rl extra), runs
+    the §3.1 reaching test, the paper's scenarios and the floor-plan suite, and writes
+    results/compare/REPORT.md, results.json, runs.jsonl and compare.png. Extra arguments are
+    overrides of conf/compare.yaml, e.g. leaderboard=smoke run=[ekm_indirect,dwa] retrain=true.
+    """
+    with interrupts(_COMPARE_KEPT), user_errors():
+        from hybridnav.app.config import compose
+        from hybridnav.leaderboard.compare import compare as run_compare
+
+        cfg = compose("compare", list(ctx.args))
+        written = run_compare(cfg)
+    report = next(p for p in written if p.name == "REPORT.md")
+    typer.echo(f"wrote {len(written)} files into {report.parent}; the report: {report}")
+
+
 @app.command()
 def models(
     models_dir: Annotated[

@@ -19,12 +19,14 @@ from typing import TYPE_CHECKING, Any
 from hybridnav.errors import HybridNavError
 
 if TYPE_CHECKING:
+    from hybridnav.envs.batched import BatchedReachingEnv
     from hybridnav.envs.navigation import NavigationEnv
     from hybridnav.envs.policy import HybridPolicy, ekm_policy, hybrid_policy
     from hybridnav.envs.reaching import ReachingEnv
 
 __all__ = [
     "ENVS",
+    "BatchedReachingEnv",
     "HybridPolicy",
     "NavigationEnv",
     "ReachingEnv",
@@ -59,6 +61,7 @@ world-independent observation of :mod:`hybridnav.envs.spaces` (v0 had wheel spee
 a d bound from the world's size)."""
 
 _LAZY = {
+    "BatchedReachingEnv": "hybridnav.envs.batched",
     "NavigationEnv": "hybridnav.envs.navigation",
     "ReachingEnv": "hybridnav.envs.reaching",
     "HybridPolicy": "hybridnav.envs.policy",

@@ -9,7 +9,7 @@ An RL policy and the EKM then drive the same robot through the same loop and wor
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -18,11 +18,18 @@ from hybridnav.control.avoid import NoAvoider
 from hybridnav.control.fusion import WeightedFusion
 from hybridnav.envs.base import RobotEnv
 from hybridnav.envs.reaching import ReachingEnv
-from hybridnav.envs.spaces import ObservationLayout, wheels_to_action
+from hybridnav.envs.spaces import ObservationLayout, action_to_wheels, wheels_to_action
 from hybridnav.errors import HybridNavError
 from hybridnav.protocols import Fusion, ObstacleAvoider, TargetReacher
 from hybridnav.runtime.rules import avoidance
-from hybridnav.signals import STOP, SensoryInput
+from hybridnav.signals import STOP, SensoryInput, WheelSpeeds
+
+
+@runtime_checkable
+class ObservationPolicy(Protocol):
+    """A policy on the env's observations: obs -> action in [-1, 1]."""
+
+    def __call__(self, observation: npt.NDArray[Any]) -> npt.NDArray[np.float32]: ...
 
 
 class HybridPolicy:
@@ -31,7 +38,10 @@ class HybridPolicy:
     Stateful: c_p is held between reach ticks, so call :meth:`reset` whenever the env resets.
 
     Args:
-        reacher: target reaching, u_p -> c_p.
+        reacher: target reaching, u_p -> c_p; or a policy on observations (an RL policy
+            trained on the reaching env, the oracle) whose action is c_p / c*.  Such a policy
+            sees the observation with the IR readings zeroed, as in the open field it learned
+            in: the target-reaching module knows nothing of obstacles (§2.2).
         avoider: obstacle avoidance, u_o (raw IR readings) -> c_o.
         fusion: c_p, c_o -> c.
         layout: the env's observation layout, to read u_o and u_p back.
@@ -40,7 +50,7 @@ class HybridPolicy:
 
     def __init__(
         self,
-        reacher: TargetReacher,
+        reacher: TargetReacher | ObservationPolicy,
         avoider: ObstacleAvoider,
         fusion: Fusion,
         layout: ObservationLayout,
@@ -58,13 +68,22 @@ class HybridPolicy:
         """Start an episode: the next call is a reach tick."""
         self._steps = 0
         self._c_p = STOP
+        reset = getattr(self.reacher, "reset", None)
+        if reset is not None:
+            reset()
 
     def __call__(self, observation: npt.NDArray[Any]) -> npt.NDArray[np.float32]:
         """The action, (v_l, v_r) / c* in [-1, 1], for one env step."""
         signals = self.layout.decode(observation)
         if self._steps % self.reach_every_steps == 0:
-            u_p = SensoryInput(float(signals["alpha_rad"]), float(signals["distance_m"]))
-            self._c_p = self.reacher.command(u_p)
+            if isinstance(self.reacher, ObservationPolicy):
+                blind = np.array(observation, dtype=np.float32)
+                blind[self.layout.slices["ir"]] = 0.0
+                c_p = action_to_wheels(self.reacher(blind), self.layout.max_wheel_speed_mps)
+                self._c_p = WheelSpeeds.from_array(c_p)
+            else:
+                u_p = SensoryInput(float(signals["alpha_rad"]), float(signals["distance_m"]))
+                self._c_p = self.reacher.command(u_p)
         self._steps += 1
         c_o = self._avoid(signals["ir"], self._c_p)
         c = self.fusion.fuse(self._c_p, c_o).as_array()
@@ -78,7 +97,9 @@ def _navigation_env(env: Any) -> RobotEnv:
     return inner
 
 
-def hybrid_policy(env: Any, reacher: TargetReacher | None = None) -> HybridPolicy:
+def hybrid_policy(
+    env: Any, reacher: TargetReacher | ObservationPolicy | None = None
+) -> HybridPolicy:
     """The architecture ``env`` was composed with (its reacher, avoider and fusion) as a policy.
 
     In the reaching env (§3.1) the reacher drives alone, as in the protocol: no avoider, and

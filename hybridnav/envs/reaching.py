@@ -38,7 +38,12 @@ from hybridnav.errors import HybridNavError, check_number
 from hybridnav.robot.sensing import sense_checkpoint
 from hybridnav.signals import STOP, FloatArray, Observation, Pose, SensoryInput
 from hybridnav.trials.assessment import ReachingMetrics, TargetOutcomes
-from hybridnav.trials.protocol import DEFAULT_EPSILONS_M, STOP_RULES, disc_targets
+from hybridnav.trials.protocol import (
+    DEFAULT_EPSILONS_M,
+    STOP_RULES,
+    disc_targets,
+    stop_rule_fires,
+)
 from hybridnav.world.files import with_start_goal
 
 RESET_OPTIONS = ("start", "targets")
@@ -57,6 +62,7 @@ class _Target:
     start_m: float
     chunks: int = 0
     ticks: int = 0
+    path_m: float = 0.0
     best_m: float = math.inf
     first_steps: FloatArray = field(default_factory=lambda: np.empty(0))
 
@@ -64,8 +70,9 @@ class _Target:
         self.best_m = self.start_m
         self.first_steps = np.where(self.start_m < self.epsilons_m, 0.0, np.inf)
 
-    def track(self, distance_m: float, chunks_per_step: int) -> None:
+    def track(self, distance_m: float, moved_m: float, chunks_per_step: int) -> None:
         self.chunks += 1
+        self.path_m += moved_m
         if distance_m < self.best_m:
             self.best_m = distance_m
             newly = (distance_m < self.epsilons_m) & np.isinf(self.first_steps)
@@ -79,7 +86,9 @@ class _Episode:
     u_p: SensoryInput = field(default_factory=lambda: SensoryInput(0.0, 0.0))
     index: int = 0
     target: _Target | None = None
-    done: list[tuple[float, float, FloatArray, int, bool, float]] = field(default_factory=list)
+    done: list[tuple[float, float, FloatArray, int, bool, float, float]] = field(
+        default_factory=list
+    )
     over: bool = False
     capped_last: bool = False
 
@@ -305,23 +314,27 @@ class ReachingEnv(RobotEnv):
 
     def _stop_fires(self, ep: _Episode) -> bool:
         """The protocol's stop rule on the sensed target (checked before each tick)."""
-        u_p = ep.u_p
-        if self.stop_rule != "coast":
-            return u_p.d_m < self.stop_radius_m
-        from hybridnav.trials import _kernel as kernel
-
-        body_x, body_y = u_p.d_m * math.cos(u_p.alpha_rad), u_p.d_m * math.sin(u_p.alpha_rad)
         w = ep.obs.wheels
-        rest_x, rest_y = kernel._rest_point(w.left_mps, w.right_mps, self._packed_robot)
-        return math.hypot(body_x - rest_x, body_y - rest_y) < self.stop_radius_m
+        return stop_rule_fires(
+            self.stop_rule,
+            ep.u_p.alpha_rad,
+            ep.u_p.d_m,
+            w.left_mps,
+            w.right_mps,
+            self._packed_robot,
+            self.stop_radius_m,
+        )
 
     def _hold(self, ep: _Episode, command: Any, chunks: int) -> bool:
         assert ep.target is not None
         contact = False
         for _ in range(chunks):
+            before = ep.obs.pose
             ep.obs = self.sim.advance(self.chunk_ms, command)
             contact |= ep.obs.contact
-            ep.target.track(self._distance_m(ep), self.chunks_per_tick)
+            after = ep.obs.pose
+            moved = math.hypot(after.x_m - before.x_m, after.y_m - before.y_m)
+            ep.target.track(self._distance_m(ep), moved, self.chunks_per_tick)
         return contact
 
     def _end(self, ep: _Episode, capped: bool) -> float:
@@ -335,7 +348,15 @@ class ReachingEnv(RobotEnv):
             self._hold(ep, STOP, 1)
         final_m = self._distance_m(ep)
         ep.done.append(
-            (final_m, target.best_m, target.first_steps.copy(), target.ticks, capped, target.leg_m)
+            (
+                final_m,
+                target.best_m,
+                target.first_steps.copy(),
+                target.ticks,
+                capped,
+                target.leg_m,
+                target.path_m,
+            )
         )
         ep.capped_last = capped
         return final_m
@@ -346,10 +367,15 @@ class ReachingEnv(RobotEnv):
         """The episode's ended targets as the protocol's test records them."""
         done = self._episode.done if self._episode is not None else []
         out = TargetOutcomes.empty(len(done), len(self.epsilons_m))
-        for i, (final, best, first, ticks, capped, leg) in enumerate(done):
+        for i, (final, best, first, ticks, capped, leg, _) in enumerate(done):
             out.final_m[i], out.closest_m[i], out.first_steps[i] = final, best, first
             out.ticks[i], out.capped[i], out.legs_m[i] = ticks, float(capped), leg
         return out
+
+    def path_lengths_m(self) -> FloatArray:
+        """How far the robot drove for each ended target [m] (sampled every 128 ms)."""
+        done = self._episode.done if self._episode is not None else []
+        return np.array([d[6] for d in done], dtype=np.float64)
 
     def metrics(self) -> ReachingMetrics:
         """E, P(epsilon), T(epsilon) and the capped fraction of the episode's ended targets."""

@@ -45,6 +45,7 @@ from hybridnav.trials.protocol import (
     ProtocolSettings,
     TargetSequence,
     TrialStreams,
+    stop_rule_fires,
     training_targets,
     trial_test_inputs,
 )
@@ -316,15 +317,16 @@ def run_test_on_backend(
                 alpha, d = u_p.alpha_rad, u_p.d_m
                 row += 1
                 body_x, body_y = d * math.cos(alpha), d * math.sin(alpha)
-                if protocol.stop_rule == "coast":
-                    wheels = obs.wheels
-                    rest_x, rest_y = kernel._rest_point(
-                        wheels.left_mps, wheels.right_mps, arena.robot
-                    )
-                    stop = math.hypot(body_x - rest_x, body_y - rest_y) < protocol.stop_radius_m
-                else:
-                    stop = d < protocol.stop_radius_m
-                if stop:
+                wheels = obs.wheels
+                if stop_rule_fires(
+                    protocol.stop_rule,
+                    alpha,
+                    d,
+                    wheels.left_mps,
+                    wheels.right_mps,
+                    arena.robot,
+                    protocol.stop_radius_m,
+                ):
                     break
                 if n_ticks >= protocol.test_step_cap:
                     capped = True

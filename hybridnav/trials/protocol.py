@@ -119,6 +119,30 @@ class ProtocolSettings:
         return self.workers or os.cpu_count() or 1
 
 
+def stop_rule_fires(
+    rule: str,
+    alpha_rad: float,
+    d_m: float,
+    left_mps: float,
+    right_mps: float,
+    packed_robot: FloatArray,
+    stop_radius_m: float,
+) -> bool:
+    """Whether the stop rule ends a target, from the sensed target (alpha, d) and the wheels.
+
+    ``radius``: d is below ``stop_radius_m``; ``coast``: the point where the robot would come
+    to rest if told 0 now (under its motor model, ``packed_robot`` as the compiled loops read
+    it) is within ``stop_radius_m`` of the sensed target.
+    """
+    if rule != "coast":
+        return d_m < stop_radius_m
+    from hybridnav.trials import _kernel as kernel
+
+    body_x, body_y = d_m * math.cos(alpha_rad), d_m * math.sin(alpha_rad)
+    rest_x, rest_y = kernel._rest_point(left_mps, right_mps, packed_robot)
+    return math.hypot(body_x - rest_x, body_y - rest_y) < stop_radius_m
+
+
 def disc_targets(rng: np.random.Generator, n: int, radius_m: float) -> FloatArray:
     """``(n, 2)`` points uniform over a disc of ``radius_m`` around the origin [m]."""
     r = radius_m * np.sqrt(rng.uniform(size=n))
@@ -191,3 +215,30 @@ class TargetSequence:
         """The targets, whatever the world, start and goal."""
         del world, start, goal_xy_m
         return self.targets_m
+
+
+def oracle_command(
+    wheels_mps: FloatArray,
+    target_x_m: float,
+    target_y_m: float,
+    packed_robot: FloatArray,
+    reach_ms: int,
+    predict_substep_ms: int,
+    grid: int,
+    forward: bool = False,
+) -> tuple[float, float]:
+    """The oracle's command (v_l, v_r) [m/s] for a target in the robot's frame.
+
+    It searches the commands whose noise-free predicted end point after ``reach_ms`` is nearest
+    the target, predicted from the wheel speeds now with the robot's own motor and drive
+    model (``forward``: reversing commands left out).  The reference T(epsilon) is reported
+    against.
+    """
+    from hybridnav.trials import _kernel as kernel
+
+    state = np.zeros(kernel.N_STATE)
+    state[kernel.S_LEFT], state[kernel.S_RIGHT] = wheels_mps[0], wheels_mps[1]
+    left, right = kernel.oracle_command(
+        state, target_x_m, target_y_m, packed_robot, reach_ms, predict_substep_ms, grid, forward
+    )
+    return float(left), float(right)
