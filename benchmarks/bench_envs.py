@@ -102,6 +102,21 @@ def make_vec(mode: str, seconds: float) -> float:
     return out
 
 
+def make_vec_long(mode: str, steps: int) -> tuple[float, int]:
+    """``steps`` env steps of make_vec through replans and resets: the rate and the episodes."""
+    envs: Any = gym.make_vec("hybridnav/ThreeRoomsChanging-v1", num_envs=2, vectorization_mode=mode)
+    envs.reset(seed=0)
+    envs.action_space.seed(0)
+    episodes = 0
+    t0 = time.perf_counter()
+    for _ in range(steps // 2):
+        _, _, terminated, truncated, _ = envs.step(envs.action_space.sample())
+        episodes += int(np.sum(terminated | truncated))
+    elapsed = time.perf_counter() - t0
+    envs.close()  # an async close that hung would never get here
+    return steps / elapsed, episodes
+
+
 def batched(num_envs: int, step_ms: int, parallel: bool, seconds: float) -> float:
     env = BatchedReachingEnv(num_envs=num_envs, step_ms=step_ms, parallel=parallel)
     env.reset(seed=0)
@@ -132,6 +147,17 @@ def main() -> None:
     emit("envs.navigation.single", single("hybridnav/ThreeRooms-v1", seconds), "steps/s")
     for mode in ("sync", "async"):
         emit(f"envs.reaching.make_vec.{mode}", make_vec(mode, seconds), "steps/s", num_envs=2)
+    if not args.quick:
+        for mode in ("sync", "async"):
+            steps_per_s, episodes = make_vec_long(mode, 100_000)
+            emit(
+                f"envs.navigation.make_vec.{mode}.100k_steps",
+                steps_per_s,
+                "steps/s",
+                num_envs=2,
+                steps=100_000,
+                episodes=episodes,
+            )
     for step_ms in (1024, 128):
         for num_envs in (16, 64, 256, 1024):
             for parallel in (False, True):

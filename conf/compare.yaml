@@ -21,11 +21,39 @@ controllers:
   classic: {name: classic}
   oracle: {name: oracle}
   dwa: {name: dwa}
-  ppo_100k: {name: rl, algorithm: ppo, train_env: hybridnav/Reaching-v1, steps: 100000}
-  ppo_10k: {name: rl, algorithm: ppo, train_env: hybridnav/Reaching-v1, steps: 10000}
-  sac_100k: {name: rl, algorithm: sac, train_env: hybridnav/Reaching-v1, steps: 100000}
-  sac_10k: {name: rl, algorithm: sac, train_env: hybridnav/Reaching-v1, steps: 10000}
-  ppo_nav: {name: rl, algorithm: ppo, train_env: hybridnav/ThreeRoomsRandom-v1, steps: 200000}
+  # RL reachers, trained on the reaching env: at the EKM's period (1.024 s steps) and at the
+  # avoidance period (128 ms steps), for one EKM trial's simulated time (28.4 h) and a tenth
+  ppo_1s_100k: {name: rl, algorithm: ppo, train_env: hybridnav/Reaching-v1, steps: 100000}
+  ppo_1s_10k: {name: rl, algorithm: ppo, train_env: hybridnav/Reaching-v1, steps: 10000}
+  ppo_128ms_800k:
+    name: rl
+    algorithm: ppo
+    train_env: hybridnav/Reaching-v1
+    steps: 800000
+    env_kwargs: {step_ms: 128, step_cap: 400}
+  ppo_128ms_80k:
+    name: rl
+    algorithm: ppo
+    train_env: hybridnav/Reaching-v1
+    steps: 80000
+    env_kwargs: {step_ms: 128, step_cap: 400}
+  # SAC's default of one gradient step per env step runs at ~50 steps/s on one CPU core: its
+  # rows take one step every 8 (the same experience, an eighth of the updates)
+  sac_1s_100k:
+    name: rl
+    algorithm: sac
+    train_env: hybridnav/Reaching-v1
+    steps: 100000
+    hyperparameters: {train_freq: 8, gradient_steps: 1}
+  sac_128ms_80k:
+    name: rl
+    algorithm: sac
+    train_env: hybridnav/Reaching-v1
+    steps: 80000
+    hyperparameters: {train_freq: 8, gradient_steps: 1}
+    env_kwargs: {step_ms: 128, step_cap: 400}
+  # PPO trained end to end on navigation (random start and goal in the three rooms): drives alone
+  ppo_nav_200k: {name: rl, algorithm: ppo, train_env: hybridnav/ThreeRoomsRandom-v1, steps: 200000}
 
 rl:                       # the RL library's settings (stable-baselines3); null keeps its default
   n_envs: 1

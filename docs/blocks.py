@@ -95,6 +95,8 @@ def make_hint(ref: str, opts: dict[str, str]) -> str:
         return f"python benchmarks/{script}.py --out {BENCHMARKS}/{script}.jsonl"
     if ref.startswith("results/pybullet"):
         return "python benchmarks/pybullet_results.py"
+    if ref.startswith("results/compare"):
+        return "make compare"
     return f"what writes {ref}"
 
 
@@ -783,6 +785,39 @@ def gym_info(args: list[str], opts: dict[str, str]) -> str:
         for k, v in info.items()
     ]
     return table(["key", "type", "shape"], rows)
+
+
+@renderer("compare-summary", lambda a, o: ["results/compare/results.json"])
+def compare_summary(args: list[str], opts: dict[str, str]) -> str:
+    """The leaderboard in one table: each controller's key figure on each task."""
+    doc = json.loads(require("results/compare/results.json", opts).read_text())
+    by = {(r["controller"], r["task"]): r for r in doc["rows"]}
+    names = list(dict.fromkeys(r["controller"] for r in doc["rows"]))
+
+    def pct(row: dict[str, Any] | None) -> str:
+        return "–" if row is None or row.get("success") is None else f"{100 * row['success']:.1f}%"
+
+    def num(row: dict[str, Any] | None, key: str, fmt: str) -> str:
+        return "–" if row is None or row.get(key) is None else format(row[key], fmt)
+
+    rows = []
+    for n in names:
+        reach = by.get((n, "reaching"))
+        any_row = next(r for r in doc["rows"] if r["controller"] == n)
+        rows.append(
+            [
+                f"`{n}`",
+                num(reach, "E_mm", ".2f"),
+                num(reach, "T_25mm", ".2f"),
+                pct(by.get((n, "scenarios"))),
+                num(by.get((n, "scenarios")), "contacts", ".2f"),
+                pct(by.get((n, "suite"))),
+                num(any_row, "training_sim_hours", ".1f"),
+            ]
+        )
+    header = ["controller", "E [mm]", "T(25 mm)", "scenarios reached", "contacts per run",
+              "suite reached", "training [sim h]"]  # fmt: skip
+    return table(header, rows) + f"\n\n(`hnav compare`, {doc['created_utc']}, commit `{doc['git_commit'][:8]}`)"
 
 
 def _folders_with(root: str, name: str) -> list[Path]:

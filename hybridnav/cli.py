@@ -253,7 +253,8 @@ def compare(ctx: typer.Context) -> None:
     Trains what out_dir/models does not keep (the EKMs; PPO and SAC need the rl extra), runs
     the §3.1 reaching test, the paper's scenarios and the floor-plan suite, and writes
     results/compare/REPORT.md, results.json, runs.jsonl and compare.png. Extra arguments are
-    overrides of conf/compare.yaml, e.g. leaderboard=smoke run=[ekm_indirect,dwa] retrain=true.
+    overrides of conf/compare.yaml, e.g. leaderboard=smoke out_dir=board retrain=true; run=
+    and tasks= take lists of controllers and tasks.
     """
     with interrupts(_COMPARE_KEPT), user_errors():
         from hybridnav.app.config import compose

@@ -63,13 +63,7 @@ class RobotEnv(gym.Env[ObsArray, ObsArray]):
         self.initial_world = experiment.world
         self.sim = self.runtime.sim
         self.settings = self.runtime.settings
-        self.layout = ObservationLayout(
-            n_ir=self.robot.n_ir,
-            ir_max_reading=self.robot.ir_max_reading,
-            max_wheel_speed_mps=self.robot.max_wheel_speed_mps,
-            alpha_encoding=alpha_encoding,
-            distance_scale_m=distance_scale_m,
-        )
+        self.layout = ObservationLayout.of(self.robot, alpha_encoding, distance_scale_m)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         low, high = self.layout.bounds()
         self.observation_space = spaces.Box(low, high, dtype=np.float32)

@@ -45,11 +45,12 @@ from numba import njit, prange
 
 from hybridnav._numba_cache import drop_stale_cache
 from hybridnav.envs.base import reject_unknown_options
+from hybridnav.envs.reaching import COAST_CHUNKS, ORIGIN, check_reaching_rules
 from hybridnav.envs.spaces import AlphaEncoding, ObsArray, ObservationLayout
 from hybridnav.errors import HybridNavError, check_number
 from hybridnav.robot.kinematics import drive_step
 from hybridnav.robot.motors import LAG
-from hybridnav.signals import FloatArray, Pose, sensed_point
+from hybridnav.signals import FloatArray, sensed_point
 from hybridnav.sim.kernel import advance_packed, ir_kernel, shaped_command
 from hybridnav.sim.params import (
     P_ACCEL,
@@ -62,7 +63,7 @@ from hybridnav.sim.params import (
     P_WHEEL_BASE,
 )
 from hybridnav.trials.assessment import ReachingMetrics, TargetOutcomes
-from hybridnav.trials.protocol import DEFAULT_EPSILONS_M, STOP_RULES, disc_targets
+from hybridnav.trials.protocol import DEFAULT_EPSILONS_M, disc_targets
 
 _HERE = Path(__file__).resolve()
 _ROOT = _HERE.parents[1]
@@ -79,9 +80,6 @@ drop_stale_cache(
 _drive_step = njit(cache=True)(drive_step)
 _sensed_point = njit(cache=True)(sensed_point)
 
-COAST_CHUNKS = 256
-"""Avoidance periods a robot may coast to rest for (ReachingEnv's)."""
-ORIGIN = Pose(0.0, 0.0, 0.0)
 PARALLEL_FROM = 4096
 """Batches of at least this many robots step on all cores (numba's prange) by default; smaller
 ones on one.  On the 2-core machine this was measured on (benchmarks/bench_envs.py, shared
@@ -635,35 +633,20 @@ class BatchedReachingEnv(gym.vector.VectorEnv[ObsArray, ObsArray, Any]):
     ) -> None:
         super().__init__()
         check_number("num_envs", num_envs, ge=1, integer=True)
-        check_number("step_cap", step_cap, ge=1, integer=True)
-        for name, value in (
-            ("target_disc_radius_m", target_disc_radius_m),
-            ("stop_radius_m", stop_radius_m),
-            ("stop_speed_mps", stop_speed_mps),
-            ("success_tolerance_m", success_tolerance_m),
-        ):
-            check_number(name, value, gt=0)
-        for name, value in (
-            ("progress_reward_per_m", progress_reward_per_m),
-            ("time_penalty", time_penalty),
-            ("rest_penalty_per_m", rest_penalty_per_m),
-        ):
-            check_number(name, value, ge=0)
-        if stop_rule not in STOP_RULES:
-            raise HybridNavError(
-                f"stop_rule: must be one of {', '.join(STOP_RULES)}, got {stop_rule!r}"
-            )
-        eps = np.asarray(epsilons_m, dtype=np.float64).reshape(-1)
-        if not len(eps) or np.any(~np.isfinite(eps) | (eps <= 0)) or np.any(np.diff(eps) <= 0):
-            raise HybridNavError(f"epsilons_m: must be positive and increasing, got {epsilons_m!r}")
-        self._build(world, sim, overrides)
-        self.layout = ObservationLayout(
-            n_ir=self.robot.n_ir,
-            ir_max_reading=self.robot.ir_max_reading,
-            max_wheel_speed_mps=self.robot.max_wheel_speed_mps,
-            alpha_encoding=alpha_encoding,
-            distance_scale_m=distance_scale_m,
+        eps = check_reaching_rules(
+            step_cap=step_cap,
+            target_disc_radius_m=target_disc_radius_m,
+            stop_rule=stop_rule,
+            stop_radius_m=stop_radius_m,
+            stop_speed_mps=stop_speed_mps,
+            success_tolerance_m=success_tolerance_m,
+            progress_reward_per_m=progress_reward_per_m,
+            time_penalty=time_penalty,
+            rest_penalty_per_m=rest_penalty_per_m,
+            epsilons_m=epsilons_m,
         )
+        self._build(world, sim, overrides)
+        self.layout = ObservationLayout.of(self.robot, alpha_encoding, distance_scale_m)
         substep_ms = int(self.sim.substep_ms)
         self.step_ms = int(self.settings.reach_period_ms if step_ms is None else step_ms)
         check_number("step_ms", self.step_ms, gt=0, integer=True)

@@ -98,7 +98,9 @@ def _navigation_env(env: Any) -> RobotEnv:
 
 
 def hybrid_policy(
-    env: Any, reacher: TargetReacher | ObservationPolicy | None = None
+    env: Any,
+    reacher: TargetReacher | ObservationPolicy | None = None,
+    reach_period_ms: int | None = None,
 ) -> HybridPolicy:
     """The architecture ``env`` was composed with (its reacher, avoider and fusion) as a policy.
 
@@ -109,6 +111,8 @@ def hybrid_policy(
         env: a hybridnav env (:class:`NavigationEnv`, :class:`ReachingEnv`), wrapped or not
             (``gymnasium.make`` wraps it).
         reacher: replaces the config's target reacher (e.g. a trained EKM).
+        reach_period_ms: how often c_p is recomputed; default ``runtime.reach_period_ms``
+            (an RL reacher trained at another control period acts at its own).
 
     Raises:
         HybridNavError: ``env`` is no hybridnav env, or its reacher is an EKM without a model.
@@ -127,7 +131,7 @@ def hybrid_policy(
         fusion=WeightedFusion(beta=1.0) if alone else nav.runtime.fusion,
         layout=nav.layout,
         # a step longer than the reach period recomputes c_p at every step
-        reach_every_steps=max(settings.reach_period_ms // nav.step_ms, 1),
+        reach_every_steps=max((reach_period_ms or settings.reach_period_ms) // nav.step_ms, 1),
     )
 
 

@@ -52,6 +52,44 @@ COAST_CHUNKS = 256
 ORIGIN = Pose(0.0, 0.0, 0.0)
 
 
+def check_reaching_rules(
+    *,
+    step_cap: int,
+    target_disc_radius_m: float,
+    stop_rule: str,
+    stop_radius_m: float,
+    stop_speed_mps: float,
+    success_tolerance_m: float,
+    progress_reward_per_m: float,
+    time_penalty: float,
+    rest_penalty_per_m: float,
+    epsilons_m: Sequence[float],
+) -> FloatArray:
+    """Check the reaching task's rules and reward (one message per field); the epsilons."""
+    check_number("step_cap", step_cap, ge=1, integer=True)
+    for name, value in (
+        ("target_disc_radius_m", target_disc_radius_m),
+        ("stop_radius_m", stop_radius_m),
+        ("stop_speed_mps", stop_speed_mps),
+        ("success_tolerance_m", success_tolerance_m),
+    ):
+        check_number(name, value, gt=0)
+    for name, value in (
+        ("progress_reward_per_m", progress_reward_per_m),
+        ("time_penalty", time_penalty),
+        ("rest_penalty_per_m", rest_penalty_per_m),
+    ):
+        check_number(name, value, ge=0)
+    if stop_rule not in STOP_RULES:
+        raise HybridNavError(
+            f"stop_rule: must be one of {', '.join(STOP_RULES)}, got {stop_rule!r}"
+        )
+    eps = np.asarray(epsilons_m, dtype=np.float64).reshape(-1)
+    if not len(eps) or np.any(~np.isfinite(eps) | (eps <= 0)) or np.any(np.diff(eps) <= 0):
+        raise HybridNavError(f"epsilons_m: must be positive and increasing, got {epsilons_m!r}")
+    return eps
+
+
 @dataclass(slots=True)
 class _Target:
     """One target's approach, tracked every avoidance period as the protocol's test does."""
@@ -135,27 +173,18 @@ class ReachingEnv(RobotEnv):
         render_mode: str | None = None,
     ) -> None:
         check_number("targets_per_episode", targets_per_episode, ge=1, integer=True)
-        check_number("step_cap", step_cap, ge=1, integer=True)
-        for name, value in (
-            ("target_disc_radius_m", target_disc_radius_m),
-            ("stop_radius_m", stop_radius_m),
-            ("stop_speed_mps", stop_speed_mps),
-            ("success_tolerance_m", success_tolerance_m),
-        ):
-            check_number(name, value, gt=0)
-        for name, value in (
-            ("progress_reward_per_m", progress_reward_per_m),
-            ("time_penalty", time_penalty),
-            ("rest_penalty_per_m", rest_penalty_per_m),
-        ):
-            check_number(name, value, ge=0)
-        if stop_rule not in STOP_RULES:
-            raise HybridNavError(
-                f"stop_rule: must be one of {', '.join(STOP_RULES)}, got {stop_rule!r}"
-            )
-        eps = np.asarray(epsilons_m, dtype=np.float64).reshape(-1)
-        if not len(eps) or np.any(~np.isfinite(eps) | (eps <= 0)) or np.any(np.diff(eps) <= 0):
-            raise HybridNavError(f"epsilons_m: must be positive and increasing, got {epsilons_m!r}")
+        eps = check_reaching_rules(
+            step_cap=step_cap,
+            target_disc_radius_m=target_disc_radius_m,
+            stop_rule=stop_rule,
+            stop_radius_m=stop_radius_m,
+            stop_speed_mps=stop_speed_mps,
+            success_tolerance_m=success_tolerance_m,
+            progress_reward_per_m=progress_reward_per_m,
+            time_penalty=time_penalty,
+            rest_penalty_per_m=rest_penalty_per_m,
+            epsilons_m=epsilons_m,
+        )
         super().__init__(world, sim, overrides, alpha_encoding, distance_scale_m, render_mode)
         if self.initial_world.moving_obstacles or self.initial_world.changes:
             raise HybridNavError(

@@ -26,6 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hybridnav.errors import HybridNavError, check_number
+from hybridnav.robot.spec import RobotSpec
 
 AlphaEncoding = Literal["angle", "sincos"]
 ALPHA_ENCODINGS = ("angle", "sincos")
@@ -56,6 +57,22 @@ class ObservationLayout:
                 f"alpha_encoding: must be 'angle' or 'sincos', got {self.alpha_encoding!r}"
             )
         check_number("distance_scale_m", self.distance_scale_m, gt=0)
+
+    @classmethod
+    def of(
+        cls,
+        robot: RobotSpec,
+        alpha_encoding: AlphaEncoding = "angle",
+        distance_scale_m: float = 0.5,
+    ) -> ObservationLayout:
+        """The layout for ``robot``'s sensors and wheels."""
+        return cls(
+            n_ir=robot.n_ir,
+            ir_max_reading=robot.ir_max_reading,
+            max_wheel_speed_mps=robot.max_wheel_speed_mps,
+            alpha_encoding=alpha_encoding,
+            distance_scale_m=distance_scale_m,
+        )
 
     @property
     def slices(self) -> dict[str, slice]:

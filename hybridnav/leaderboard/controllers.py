@@ -232,6 +232,10 @@ class RlController:
         train_env: the gymnasium id it trains on: ``hybridnav/Reaching-v1`` makes it a
             target-reaching module; a navigation id makes it drive alone.
         steps: the training budget in env steps.
+        hyperparameters: the library's keyword arguments for this row, over the config's
+            ``rl.<algorithm>`` (e.g. SAC's ``train_freq``).
+        env_kwargs: keyword arguments of the training env, e.g. ``step_ms``: the control
+            period the policy acts at (in the leaderboard's tasks too).
         policy_file: a saved policy to use instead of training.
     """
 
@@ -240,6 +244,8 @@ class RlController:
         algorithm: str = "ppo",
         train_env: str = "hybridnav/Reaching-v1",
         steps: int = 100_000,
+        hyperparameters: dict[str, Any] | None = None,
+        env_kwargs: dict[str, Any] | None = None,
         policy_file: str | None = None,
     ) -> None:
         from hybridnav.leaderboard.rl import ALGORITHMS
@@ -251,6 +257,8 @@ class RlController:
         self.algorithm = algorithm
         self.train_env = train_env
         self.steps = int(check_number("controller.steps", steps, ge=1, integer=True))
+        self.hyperparameters = dict(hyperparameters or {})
+        self.env_kwargs = dict(env_kwargs or {})
         self.policy_file = policy_file
         self.navigates = train_env != "hybridnav/Reaching-v1"
         self._model: Any = None
@@ -261,14 +269,18 @@ class RlController:
         if self.policy_file is not None:
             self._model, meta = rl.load(Path(self.policy_file))
             return Preparation(meta["sim_hours"], 0.0, f"policy {self.policy_file}")
-        name = f"{self.algorithm}_{self.train_env.split('/')[-1].lower()}_{self.steps}"
-        path = context.models_dir / f"{name}.zip"
+        options = dict(context.rl)
+        options[self.algorithm] = {**(options.get(self.algorithm) or {}), **self.hyperparameters}
+        options["env_kwargs"] = self.env_kwargs
+        wanted = rl.recipe(self.algorithm, self.train_env, self.steps, context.seed, options)
+        path = context.models_dir / f"{rl.policy_name(wanted)}.zip"
         if path.is_file() and not context.retrain:
             self._model, meta = rl.load(path)
-            return Preparation(meta["sim_hours"], 0.0, f"kept policy {path.name}")
+            if rl.recipe_of(meta) == wanted:
+                return Preparation(meta["sim_hours"], 0.0, f"kept policy {path.name}")
         started = time.perf_counter()
         self._model, meta = rl.train(
-            self.algorithm, self.train_env, self.steps, context.seed, path, context.rl
+            self.algorithm, self.train_env, self.steps, context.seed, path, options
         )
         return Preparation(meta["sim_hours"], time.perf_counter() - started, "trained here")
 
@@ -278,6 +290,10 @@ class RlController:
         if self._model is None:
             raise RuntimeError("prepare() first")
         act = RlPolicy(self._model)
-        if self.navigates or type(env.unwrapped).__name__ == "ReachingEnv":
+        period_ms = self.env_kwargs.get("step_ms")
+        if self.navigates:
             return _Stateless(act)
-        return _module(env, act)
+        # Fig. 1's reacher (alone in the reaching env), acting at the period it learned at
+        from hybridnav.envs.policy import hybrid_policy
+
+        return hybrid_policy(env, act, reach_period_ms=period_ms)

@@ -44,6 +44,36 @@ def _hyperparameters(algorithm: str, options: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in chosen.items() if v is not None}
 
 
+def recipe(
+    algorithm: str, env_id: str, steps: int, seed: int, options: dict[str, Any]
+) -> dict[str, Any]:
+    """What makes a policy: a kept one is reused only if its recipe is the one asked for."""
+    return {
+        "algorithm": algorithm,
+        "env_id": env_id,
+        "budget_steps": int(steps),
+        "seed": int(seed),
+        "n_envs": int(options.get("n_envs", 1) or 1),
+        "hyperparameters": _hyperparameters(algorithm, options),
+        "env_kwargs": dict(options.get("env_kwargs") or {}),
+    }
+
+
+def recipe_of(meta: dict[str, Any]) -> dict[str, Any] | None:
+    """The recipe a saved policy's metadata records."""
+    found = meta.get("recipe")
+    return dict(found) if isinstance(found, dict) else None
+
+
+def policy_name(r: dict[str, Any]) -> str:
+    """A file stem for the recipe: algorithm, env, budget, and a digest of the rest."""
+    import hashlib
+
+    digest = hashlib.sha256(json.dumps(r, sort_keys=True).encode()).hexdigest()[:8]
+    env = str(r["env_id"]).split("/")[-1].lower()
+    return f"{r['algorithm']}_{env}_{r['budget_steps']}_{digest}"
+
+
 def train(
     algorithm: str,
     env_id: str,
@@ -70,8 +100,9 @@ def train(
     options = dict(options or {})
     torch.set_num_threads(1)  # reproducible, and the 2 cores go to the envs
     n_envs = int(options.get("n_envs", 1) or 1)
-    envs = make_vec_env(env_id, n_envs=n_envs, seed=seed)
-    step_ms = int(gym.make(env_id).unwrapped.step_ms)  # type: ignore[attr-defined]
+    env_kwargs = dict(options.get("env_kwargs") or {})
+    envs = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs)
+    step_ms = int(gym.make(env_id, **env_kwargs).unwrapped.step_ms)  # type: ignore[attr-defined]
     cls = _algorithm(algorithm)
     model = cls(
         "MlpPolicy",
@@ -82,7 +113,8 @@ def train(
         **_hyperparameters(algorithm, options),
     )
     started = time.perf_counter()
-    model.learn(total_timesteps=steps, progress_bar=False)
+    label = f"{algorithm} on {env_id}"
+    model.learn(total_timesteps=steps, progress_bar=False, callback=_progress(label, steps))
     wall_s = time.perf_counter() - started
     envs.close()
     make_folder(path.parent, "models folder")
@@ -91,14 +123,16 @@ def train(
     model.save(tmp)
     tmp.replace(path)
     sb3 = _library()
+    done = int(model.num_timesteps)  # PPO rounds the budget up to whole rollouts
     meta = {
         "schema": SCHEMA,
         "schema_version": SCHEMA_VERSION,
         "algorithm": algorithm,
         "env_id": env_id,
-        "steps": int(steps),
+        "steps": done,
+        "recipe": recipe(algorithm, env_id, steps, seed, options),
         "step_ms": step_ms,
-        "sim_hours": steps * step_ms / 3.6e6,
+        "sim_hours": done * step_ms / 3.6e6,
         "train_wall_s": wall_s,
         "n_envs": n_envs,
         "library": f"stable-baselines3 {sb3.__version__}, torch {torch.__version__}",
@@ -108,6 +142,30 @@ def train(
         path.with_suffix(".json"), json.dumps(meta, indent=2) + "\n", "policy metadata"
     )
     return model, meta
+
+
+def _progress(label: str, steps: int) -> Any:
+    """A callback reporting the steps done, a line every tenth of the budget."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from hybridnav.progress import report
+
+    class Progress(BaseCallback):  # type: ignore[misc]
+        def _on_training_start(self) -> None:
+            self.started = time.perf_counter()
+            self.next_line = 0
+
+        def _on_step(self) -> bool:
+            done = min(int(self.num_timesteps), steps)
+            line = None
+            if done >= self.next_line:
+                self.next_line += max(steps // 10, 1)
+                elapsed = time.perf_counter() - self.started
+                line = f"{label}: {done:,}/{steps:,} steps ({elapsed:.0f} s)"
+            report(label, done, steps, line)
+            return True
+
+    return Progress()
 
 
 def load(path: Path) -> tuple[Any, dict[str, Any]]:

@@ -43,6 +43,9 @@ class TaskSpec:
         targets: reaching: targets per trial (the protocol's 50).
         worlds: navigation: world names (``scenarios``) or the suite's name (``suite``).
         first, count: ``suite``: which of the suite's worlds.
+        step_ms: reaching: the env's step (0: the reach period, 1.024 s); a controller that
+            acts at the reach period holds its command over the steps of one tick, and the
+            step cap is always the protocol's 50 ticks.
     """
 
     name: str
@@ -51,6 +54,7 @@ class TaskSpec:
     worlds: tuple[str, ...] = ()
     first: int = 0
     count: int = 0
+    step_ms: int = 0
 
 
 def run_task(task: TaskSpec, controller: Controller, seed: int) -> list[dict[str, Any]]:
@@ -64,8 +68,13 @@ def _reaching(task: TaskSpec, controller: Controller, seed: int) -> list[dict[st
     from hybridnav.envs.reaching import ReachingEnv
     from hybridnav.trials.protocol import ProtocolSettings, TrialStreams, trial_test_inputs
 
-    env = ReachingEnv(targets_per_episode=task.targets)
     protocol = ProtocolSettings(test_targets=task.targets)
+    step_ms = task.step_ms or 1024
+    env = ReachingEnv(
+        targets_per_episode=task.targets,
+        step_ms=step_ms,
+        step_cap=protocol.test_step_cap * 1024 // step_ms,
+    )
     records = []
     try:
         for trial in range(task.episodes):
@@ -92,6 +101,7 @@ def _reaching(task: TaskSpec, controller: Controller, seed: int) -> list[dict[st
                     "legs_m": out.legs_m.tolist(),
                     "closest_m": out.closest_m.tolist(),
                     "path_m": paths.tolist(),
+                    "step_ms": step_ms,
                     "wall_s": time.perf_counter() - started,
                 }
             )
@@ -197,7 +207,7 @@ def _summarise_reaching(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "success": float(np.mean(final < SUCCESS_TOLERANCE_M)),
         "contacts": 0.0,
         "path_ratio": float(np.mean(paths[moved] / legs[moved])),
-        "time_s": float(np.mean(ticks)) * 1.024,
+        "time_s": float(np.mean(ticks)) * records[0]["step_ms"] / 1000.0,
         "E_mm": 1000.0 * m.mean_positioning_error_m,
         "P_5mm": m.reach_probability[eps.index(0.005)],
         "T_25mm": m.time_to_target_steps_per_m[eps.index(0.025)],

@@ -17,7 +17,10 @@ ROOT = Path(__file__).resolve().parents[2]
 DIRECTIVE = re.compile(r"^<!-- test: (?P<body>.*?) -->\s*$")
 FENCE = re.compile(r"^(?P<fence>`{3,})(?P<info>[^`]*)$")
 GENERATED = re.compile(r"(?<!`)<!-- generated: .*? -->(?P<body>.*?)<!-- /generated -->", re.S)
-KNOWN = {"append", "replace", "compose", "env", "before", "in-repo", "install", "ci", "write"}
+KNOWN = {
+    "append", "replace", "compose", "env", "before", "in-repo", "install", "ci", "write",
+    "requires",
+}  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -187,16 +187,17 @@ def _tail(text: str, lines: int = 25) -> str:
 
 
 def requirement_missing(block: Block) -> str | None:
-    for d in block.get("compose"):
-        for arg in d.args:
-            if arg.startswith("requires="):
-                module = arg.removeprefix("requires=")
-                try:
-                    found = importlib.util.find_spec(module) is not None
-                except ModuleNotFoundError:
-                    found = False
-                if not found:
-                    return f"{block.where}: needs {module} (not installed here)"
+    wanted = [a for d in block.get("compose") for a in d.args]
+    wanted += [f"requires={a}" for d in block.get("requires") for a in d.args]
+    for arg in wanted:
+        if arg.startswith("requires="):
+            module = arg.removeprefix("requires=")
+            try:
+                found = importlib.util.find_spec(module) is not None
+            except ModuleNotFoundError:
+                found = False
+            if not found:
+                return f"{block.where}: needs {module} (not installed here)"
     return None
 
 

@@ -127,6 +127,8 @@ def written(tmp_path_factory: pytest.TempPathFactory) -> Path:
          "hydra.run.dir=run")  # fmt: skip
     hnav(folder, "robustness", "reacher=classic", "--seeds", "1", "--workers", "1",
          "--scenarios", "fig7_static_obstacle,fig8_moving_obstacle", "-o", "robustness")  # fmt: skip
+    hnav(folder, "compare", "leaderboard=smoke", "run=[classic]", "tasks=[reaching,scenarios]",
+         "workers=1", "out_dir=compare")  # fmt: skip
     return folder
 
 
@@ -134,7 +136,8 @@ def test_every_format_of_the_page_is_checked() -> None:
     assert set(documented()) == {
         "trajectory.h5", "run metrics.json", "ekm.h5", "checkpoint", "training metrics.json",
         "job_status.json", "model folder", "runs.jsonl", "robustness.json",
-        "reproduction metrics.json", "benchmark jsonl",
+        "reproduction metrics.json", "benchmark jsonl", "compare results.json",
+        "compare runs.jsonl",
     }  # fmt: skip
 
 
@@ -177,6 +180,15 @@ def test_robustness_files(written: Path) -> None:
     assert not compare("runs.jsonl", runs)
     doc = json.loads((written / "robustness" / "robustness.json").read_text())
     assert not compare("robustness.json", json_names(doc))
+
+
+def test_leaderboard_files(written: Path) -> None:
+    doc = json.loads((written / "compare" / "results.json").read_text())
+    assert not compare("compare results.json", json_names(doc))
+    runs = set()
+    for line in (written / "compare" / "runs.jsonl").read_text().splitlines():
+        runs |= json_names(json.loads(line))
+    assert not compare("compare runs.jsonl", runs)
 
 
 def test_checkpoint(tmp_path: Path) -> None:

@@ -105,7 +105,7 @@ def test_dwa_reaches_the_paper_worlds_without_a_trained_model() -> None:
         (["tasks=[reachin]"], "tasks: unknown task 'reachin'"),
         (["run=[nobody]"], "run: no controller 'nobody'"),
         (["controllers.ekm_indirect.mapping=sideways"], "controller.mapping"),
-        (["controllers.ppo_10k.algorithm=dqn"], "controller.algorithm"),
+        (["controllers.ppo_1s_10k.algorithm=dqn"], "controller.algorithm"),
         (["+controllers.dwa.speed=3"], "override \\+controllers.dwa.speed"),
     ],
 )

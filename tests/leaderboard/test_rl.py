@@ -106,13 +106,15 @@ def test_the_rl_rows_train_once_and_reuse_the_kept_policies(tmp_path: Path) -> N
     overrides = [
         "leaderboard=smoke",
         f"out_dir={tmp_path}",
-        "run=[ppo_10k,sac_10k,ppo_nav]",
+        "run=[ppo_1s_10k,sac_128ms_80k,ppo_nav_200k]",
         "tasks=[reaching,scenarios]",
     ]
     compare(compose("compare", overrides))
     rows = json.loads((tmp_path / "results.json").read_text())["rows"]
     assert {(r["controller"], r["task"]) for r in rows} == {
-        (c, t) for c in ("ppo_10k", "sac_10k", "ppo_nav") for t in ("reaching", "scenarios")
+        (c, t)
+        for c in ("ppo_1s_10k", "sac_128ms_80k", "ppo_nav_200k")
+        for t in ("reaching", "scenarios")
     }
     assert all(r["training_source"] == "trained here" for r in rows)
     compare(compose("compare", overrides))
@@ -120,3 +122,23 @@ def test_the_rl_rows_train_once_and_reuse_the_kept_policies(tmp_path: Path) -> N
     assert all(r["training_source"].startswith("kept policy") for r in again)
     for r, s in zip(rows, again, strict=True):  # from the saved policies, the same rows
         assert (r["success"], r.get("E_mm")) == (s["success"], s.get("E_mm"))
+
+
+def test_the_docs_rl_examples_run(tmp_path: Path) -> None:
+    """docs/compare.md's examples that need the rl extra (the docs tests skip them elsewhere)."""
+    _sb3()
+    sys.path.insert(0, str(Path(__file__).parents[1] / "docs"))
+    from doc_pages import ROOT, blocks
+
+    examples = [
+        b
+        for b in blocks(ROOT / "docs" / "compare.md")
+        if b.lang == "python" and any(d.name == "requires" for d in b.directives)
+    ]
+    assert examples
+    for block in examples:
+        done = subprocess.run(
+            [sys.executable, "-c", block.text], cwd=tmp_path, capture_output=True, text=True
+        )
+        assert done.returncode == 0, f"{block.where}: {done.stderr[-2000:]}"
+        assert "simulated hours" in done.stdout
