@@ -126,7 +126,7 @@ def run(lib: Any, algo: str, env_name: str, args: argparse.Namespace) -> dict[st
     }
 
 
-def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+def arguments() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--algo", choices=["ppo", "sac", "both"], default="both")
     parser.add_argument("--env", choices=[*ENVS, "both"], default="pendulum")
@@ -143,11 +143,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument("--library", choices=["auto", *LIBRARIES], default="auto")
     parser.add_argument("--no-size", action="store_true", help="skip measuring the venv's size")
-    return parser.parse_args(argv)
+    return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = parse_args(argv)
+def main() -> int:
+    from common import REPORT, emit, parse_args
+
+    args = parse_args(arguments())
     found = find_library(args.library)
     if found is None:
         wanted = "sbx or stable_baselines3" if args.library == "auto" else LIBRARIES[args.library]
@@ -165,14 +167,20 @@ def main(argv: list[str] | None = None) -> int:
     for env_name in envs:
         for algo in algos:
             r = run(lib, algo, env_name, args)
-            print(
-                f"library={name} version={lib.__version__} algo={algo} env={env_name} env_id={r['env_id']} "
-                f"warmup_s={r['warmup_s']:.2f} steps={r['steps']} "
-                f"steps_per_s={r['steps_per_s']:.1f} mean_return={r['mean_return']:.2f} "
-                f"torch_threads={torch.get_num_threads()} seed={args.seed} "
-                f"fingerprint={r['fingerprint']} venv={size_text}",
-                flush=True,
+            emit(
+                f"rl.{name}.{algo}.{env_name}",
+                r["steps_per_s"],
+                "steps/s",
+                library=f"{name} {lib.__version__}",
+                env_id=r["env_id"],
+                warmup_s=round(r["warmup_s"], 2),
+                steps=r["steps"],
+                torch_threads=torch.get_num_threads(),
+                seed=args.seed,
+                fingerprint=r["fingerprint"],
+                venv=size_text,
             )
+    REPORT.close()
     return 0
 
 

@@ -5,12 +5,12 @@ The robot starts at rest at the origin of the obstacle-free field, facing +x, an
 (the protocol's test disc, 0.5 m), each from where it stopped for the last.  Each step holds
 the action for one target-reaching tick (1.024 s by default, the period the EKM commands at).
 
-A target ends by the protocol's rules (:class:`~hybridnav.trials.protocol.ProtocolSettings`):
-when its stop rule fires before a tick (``coast``: the point where the robot would come to rest
-if told 0 now is within ``stop_radius_m`` of the sensed target), when the robot has stopped by
-itself (both wheels slower than ``stop_speed_mps`` after a tick: the policy came to rest), or
-after ``step_cap`` ticks (capped).  The robot then coasts with c = 0 until it is at rest, and
-the distance to the target at rest is its positioning error epsilon_i (Eq. 11).  The episode
+A target ends by the protocol's rules (:class:`~hybridnav.trials.protocol.ProtocolSettings`),
+checked after every step: when its stop rule fires (``coast``: the point where the robot
+would come to rest if told 0 now is within ``stop_radius_m`` of the sensed target), when the
+robot has stopped by itself (both wheels slower than ``stop_speed_mps``: the policy came to
+rest), or after ``step_cap`` steps (capped).  The robot then coasts with c = 0 until it is at
+rest, and the distance to the target at rest is its positioning error epsilon_i (Eq. 11).  The episode
 ends after its last target: terminated, or truncated if the step cap ended it.
 
 The env keeps each target's outcomes as the protocol's test does (:meth:`ReachingEnv.outcomes`):
@@ -47,6 +47,8 @@ from hybridnav.trials.protocol import (
 from hybridnav.world.files import with_start_goal
 
 RESET_OPTIONS = ("start", "targets")
+REDRAWS = 100
+"""Draws of random targets a reset makes before refusing a disc that leaves nothing to do."""
 COAST_CHUNKS = 256
 """Avoidance periods a robot may coast to rest for (33 s: the lag decays long before)."""
 ORIGIN = Pose(0.0, 0.0, 0.0)
@@ -254,6 +256,27 @@ class ReachingEnv(RobotEnv):
         ep = _Episode(obs, targets)
         self._episode = ep
         self._begin(ep, np.asarray(start.xy_m, dtype=np.float64))
+        for draw in range(REDRAWS + 1):
+            if not ep.over:
+                break
+            # every target ended before a step (each within the stop radius of the start):
+            # an episode must begin with something to do
+            if "targets" in options:
+                raise HybridNavError(
+                    "options['targets']: the stop rule ends every target at the start; "
+                    "give one farther than stop_radius_m"
+                )
+            if draw == REDRAWS:
+                raise HybridNavError(
+                    f"target_disc_radius_m: {REDRAWS} draws of targets all ended at the start "
+                    "(the disc lies within the stop radius)"
+                )
+            targets = disc_targets(
+                self.np_random, self.targets_per_episode, self.target_disc_radius_m
+            )
+            ep = _Episode(obs, targets)
+            self._episode = ep
+            self._begin(ep, np.asarray(start.xy_m, dtype=np.float64))
         return self._encode(ep.obs, ep.u_p), self._info(ep, ended=None, contact=False)
 
     def step(

@@ -249,3 +249,20 @@ def _escaped(text: str) -> str:
     import re
 
     return re.escape(text)
+
+
+def test_a_reset_always_leaves_a_target_to_reach(monkeypatch: pytest.MonkeyPatch) -> None:
+    env = ReachingEnv(overrides=["robot.noise=false"])
+    with pytest.raises(HybridNavError, match=r"options\['targets'\]: the stop rule ends every"):
+        env.reset(seed=0, options={"targets": [[0.0005, 0.0]]})
+    # a random target on the start (one in 60,000 draws) is drawn again
+    import hybridnav.envs.reaching as reaching
+
+    draws = iter([np.array([[0.0005, 0.0]]), np.array([[0.3, 0.1]])])
+    monkeypatch.setattr(reaching, "disc_targets", lambda rng, n, r: next(draws))
+    _, info = env.reset(seed=0)
+    np.testing.assert_allclose(info["target_m"], [0.3, 0.1])
+    monkeypatch.undo()
+    env.target_disc_radius_m = 1e-4  # every draw within the 2 mm stop radius
+    with pytest.raises(HybridNavError, match="target_disc_radius_m: 100 draws"):
+        env.reset(seed=0)
