@@ -2,7 +2,7 @@
 # The committed leaderboard (results/compare): the protocol's 5 test trials, 10 seeds of each
 # scenario world, 50 worlds of the floor-plan suite.
 task_settings:
-  reaching: {episodes: 5, targets: 50, step_ms: 128}   # 128 ms steps: every controller acts at its own period
+  reaching: {episodes: 5, targets: 50}
   scenarios:
     episodes: 10
     worlds: [three_rooms, three_rooms_static_obstacle, three_rooms_moving_obstacle, three_rooms_changing]

@@ -3,7 +3,7 @@
 protocol: smoke
 out_dir: results/compare_smoke
 task_settings:
-  reaching: {episodes: 1, targets: 5, step_ms: 128}
+  reaching: {episodes: 1, targets: 5}
   scenarios: {episodes: 1, worlds: [three_rooms, three_rooms_changing]}
   suite: {episodes: 1, worlds: [floorplans_ci], first: 0, count: 2}
 controllers:

@@ -177,6 +177,8 @@ def _may_add(key: str) -> bool:
     top = key.split(".")[0]
     if "/" in key or top == "hydra" or top in GROUPS:
         return True
+    if top == "controllers" and key.count(".") == 2:
+        return True  # hnav compare's row: its controller plugin checks its own parameters
     return "." not in key and any((folder / key).is_dir() for _, folder in conf_folders())
 
 

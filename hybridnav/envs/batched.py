@@ -394,7 +394,8 @@ def _step_robot_py(
     )
     sensed[i, 0], sensed[i, 1] = alpha, d
     stop_speed = k[K_STOP_SPEED]
-    at_rest = max(abs(s[3]), abs(s[4])) < stop_speed
+    # at rest: told to stop, and stopped (a reversal passes through 0 without either)
+    at_rest = max(abs(s[3]), abs(s[4]), abs(left), abs(right)) < stop_speed
     stopped = at_rest or _stop_fires(alpha, d, s[3], s[4], robot, k)
     flag = 4 if contact else 0
     if stopped or counts[i, I_TICKS] >= int(k[K_STEP_CAP]):

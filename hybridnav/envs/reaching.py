@@ -8,8 +8,8 @@ the action for one target-reaching tick (1.024 s by default, the period the EKM 
 A target ends by the protocol's rules (:class:`~hybridnav.trials.protocol.ProtocolSettings`),
 checked after every step: when its stop rule fires (``coast``: the point where the robot
 would come to rest if told 0 now is within ``stop_radius_m`` of the sensed target), when the
-robot has stopped by itself (both wheels slower than ``stop_speed_mps``: the policy came to
-rest), or after ``step_cap`` steps (capped).  The robot then coasts with c = 0 until it is at
+robot has stopped by itself (told, and both wheels, slower than ``stop_speed_mps``: the policy
+came to rest), or after ``step_cap`` steps (capped).  The robot then coasts with c = 0 until it is at
 rest, and the distance to the target at rest is its positioning error epsilon_i (Eq. 11).  The episode
 ends after its last target: terminated, or truncated if the step cap ended it.
 
@@ -298,7 +298,16 @@ class ReachingEnv(RobotEnv):
         self._sense(ep)
         ended = None
         wheels = ep.obs.wheels
-        at_rest = max(abs(wheels.left_mps), abs(wheels.right_mps)) < self.stop_speed_mps
+        # at rest: told to stop, and stopped (a reversal passes through 0 without either)
+        at_rest = (
+            max(
+                abs(wheels.left_mps),
+                abs(wheels.right_mps),
+                abs(command.left_mps),
+                abs(command.right_mps),
+            )
+            < self.stop_speed_mps
+        )
         stopped = at_rest or self._stop_fires(ep)
         if stopped or target.ticks >= self.step_cap:
             ended = self._end(ep, capped=not stopped)

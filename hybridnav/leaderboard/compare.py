@@ -57,7 +57,6 @@ def task_specs(cfg: DictConfig) -> list[TaskSpec]:
                     worlds=tuple(s.pop("worlds", ())),
                     first=int(s.pop("first", 0)),
                     count=int(s.pop("count", 0)),
-                    step_ms=int(s.pop("step_ms", 0)),
                 )
             )
         except KeyError as err:

@@ -70,6 +70,9 @@ class Controller(Protocol):
 
     navigates: bool
     """Drives alone in navigation (True) or is the target-reaching module of Fig. 1."""
+    period_ms: int | None
+    """The period it acts at; None: the reach period for a reacher, the avoidance period for a
+    navigating controller (the envs' own steps)."""
 
     def prepare(self, context: Context) -> Preparation:
         """Train, or load what a kept model holds; the cost of the training."""
@@ -112,6 +115,7 @@ class EkmController:
     """
 
     navigates = False
+    period_ms = None
 
     def __init__(self, mapping: str = "indirect", model: str | None = None) -> None:
         if mapping not in ("indirect", "direct"):
@@ -169,6 +173,7 @@ class ClassicController:
     """The classic reacher (turn toward the checkpoint, cover it in one tick) as Fig. 1's module."""
 
     navigates = False
+    period_ms = None
 
     def prepare(self, context: Context) -> Preparation:
         return Preparation()
@@ -195,6 +200,7 @@ class OracleController:
     """
 
     navigates = False
+    period_ms = None
 
     def __init__(self, grid: int = 15) -> None:
         self.grid = int(check_number("controller.grid", grid, ge=3, integer=True))
@@ -213,6 +219,7 @@ class DwaController:
     """A dynamic-window local planner (Fox, Burgard & Thrun 1997) driving alone."""
 
     navigates = True
+    period_ms = None
 
     def prepare(self, context: Context) -> Preparation:
         return Preparation()
@@ -259,6 +266,8 @@ class RlController:
         self.steps = int(check_number("controller.steps", steps, ge=1, integer=True))
         self.hyperparameters = dict(hyperparameters or {})
         self.env_kwargs = dict(env_kwargs or {})
+        step = self.env_kwargs.get("step_ms")
+        self.period_ms: int | None = None if step is None else int(step)
         self.policy_file = policy_file
         self.navigates = train_env != "hybridnav/Reaching-v1"
         self._model: Any = None

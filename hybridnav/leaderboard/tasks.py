@@ -43,9 +43,6 @@ class TaskSpec:
         targets: reaching: targets per trial (the protocol's 50).
         worlds: navigation: world names (``scenarios``) or the suite's name (``suite``).
         first, count: ``suite``: which of the suite's worlds.
-        step_ms: reaching: the env's step (0: the reach period, 1.024 s); a controller that
-            acts at the reach period holds its command over the steps of one tick, and the
-            step cap is always the protocol's 50 ticks.
     """
 
     name: str
@@ -54,7 +51,6 @@ class TaskSpec:
     worlds: tuple[str, ...] = ()
     first: int = 0
     count: int = 0
-    step_ms: int = 0
 
 
 def run_task(task: TaskSpec, controller: Controller, seed: int) -> list[dict[str, Any]]:
@@ -69,11 +65,18 @@ def _reaching(task: TaskSpec, controller: Controller, seed: int) -> list[dict[st
     from hybridnav.trials.protocol import ProtocolSettings, TrialStreams, trial_test_inputs
 
     protocol = ProtocolSettings(test_targets=task.targets)
-    step_ms = task.step_ms or 1024
+    # each controller acts at its own period, and each target starts on one of its ticks: a
+    # reacher's is the reach period, a navigating controller's the avoidance period
+    probe = ReachingEnv(targets_per_episode=task.targets)
+    settings = probe.settings
+    probe.close()
+    step_ms = controller.period_ms or (
+        settings.avoid_period_ms if controller.navigates else settings.reach_period_ms
+    )
     env = ReachingEnv(
         targets_per_episode=task.targets,
         step_ms=step_ms,
-        step_cap=protocol.test_step_cap * 1024 // step_ms,
+        step_cap=protocol.test_step_cap * settings.reach_period_ms // step_ms,
     )
     records = []
     try:
