@@ -815,9 +815,12 @@ def compare_summary(args: list[str], opts: dict[str, str]) -> str:
                 num(any_row, "training_sim_hours", ".1f"),
             ]
         )
-    header = ["controller", "E [mm]", "T(25 mm)", "scenarios reached", "contacts per run",
+    header = ["controller", "reaching E [mm]", "T(25 mm)", "scenarios reached", "scenario contacts per run",
               "suite reached", "training [sim h]"]  # fmt: skip
-    return table(header, rows) + f"\n\n(`hnav compare`, {doc['created_utc']}, commit `{doc['git_commit'][:8]}`)"
+    return (
+        table(header, rows)
+        + f"\n\n(`hnav compare`, {doc['created_utc']}, commit `{doc['git_commit'][:8]}`)"
+    )
 
 
 def _folders_with(root: str, name: str) -> list[Path]:

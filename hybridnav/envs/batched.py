@@ -80,11 +80,11 @@ drop_stale_cache(
 _drive_step = njit(cache=True)(drive_step)
 _sensed_point = njit(cache=True)(sensed_point)
 
-PARALLEL_FROM = 4096
-"""Batches of at least this many robots step on all cores (numba's prange) by default; smaller
-ones on one.  On the 2-core machine this was measured on (benchmarks/bench_envs.py, shared
-with other jobs), a parallel call cost about 8 ms of waiting for a free core, which only
-4096 robots' work (about 30 ms) outweighed."""
+PARALLEL_FROM = 16
+"""Batches of at least this many robots step on all cores (numba's prange) by default.  On an
+idle 2-core machine the parallel step was ahead from 16 robots on (benchmarks/bench_envs.py:
+287k against 177k steps/s at 16, 536k against 228k at 1024); on a machine busy with other work
+each parallel call waits for a free core, and ``parallel=False`` is the faster there."""
 
 # the scalar settings the kernel reads, packed into one float vector
 (

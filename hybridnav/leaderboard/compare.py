@@ -13,7 +13,7 @@ import json
 import math
 import os
 import time
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
@@ -74,7 +74,7 @@ def _run_pair(args: tuple[str, dict[str, Any], TaskSpec, Context]) -> list[dict[
     """One controller on one task, in a worker: rebuilt and loaded from the kept models."""
     label, params, task, context = args
     controller = _controller(label, params)
-    controller.prepare(context)
+    controller.prepare(replace(context, retrain=False))  # what the preparing stage kept
     records = run_task(task, controller, context.seed)
     for r in records:
         r["controller"] = label

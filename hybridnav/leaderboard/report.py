@@ -44,8 +44,21 @@ def _fmt(value: Any, fmt: str) -> str:
     return fmt.format(value)
 
 
+MIN_SUCCESS = 0.5
+"""A row competes in the other columns only if it reaches at least this share: a robot that
+never leaves its start has no contacts, and that is not a merit."""
+
+
+def _competes(row: dict[str, Any], key: str) -> bool:
+    return key == "success" or (row.get("success") or 0.0) >= MIN_SUCCESS
+
+
 def _best(rows: Sequence[dict[str, Any]], key: str, better: int) -> float | None:
-    values = [r[key] for r in rows if r.get(key) is not None and math.isfinite(r[key])]
+    values = [
+        r[key]
+        for r in rows
+        if r.get(key) is not None and math.isfinite(r[key]) and _competes(r, key)
+    ]
     if not values:
         return None
     return float(max(values) if better > 0 else min(values))
@@ -62,7 +75,12 @@ def task_table(rows: Sequence[dict[str, Any]], task: str) -> str:
         for key, _, fmt, _ in columns:
             text = _fmt(r.get(key), fmt)
             value = r.get(key)
-            if value is not None and best[key] is not None and _fmt(best[key], fmt) == text:
+            if (
+                value is not None
+                and best[key] is not None
+                and _competes(r, key)
+                and _fmt(best[key], fmt) == text
+            ):
                 text = f"**{text}**"
             cells.append(text)
         cells += [_fmt(r.get(k), f) for k, _, f in TRAINING]
@@ -85,6 +103,7 @@ def _where_ekm_stands(rows: Sequence[dict[str, Any]], task: str) -> str:
             r["controller"]
             for r in rows
             if r is not ekm
+            and _competes(r, key)
             and r.get(key) is not None
             and math.isfinite(r[key])
             and _fmt(r[key], fmt) != _fmt(mine, fmt)
@@ -94,7 +113,11 @@ def _where_ekm_stands(rows: Sequence[dict[str, Any]], task: str) -> str:
             parts.append(f"{heading}: {', '.join(f'`{b}`' for b in beaten)}")
     if not parts:
         return "The indirect EKM is best or tied in every column.\n"
-    return "Better than the indirect EKM — " + "; ".join(parts) + ".\n"
+    return (
+        "Better than the indirect EKM (among the rows that reach at least half the time) — "
+        + "; ".join(parts)
+        + ".\n"
+    )
 
 
 def markdown_report(document: dict[str, Any]) -> str:
