@@ -106,7 +106,10 @@ def test_dwa_reaches_the_paper_worlds_without_a_trained_model() -> None:
         (["run=[nobody]"], "run: no controller 'nobody'"),
         (["controllers.ekm_indirect.mapping=sideways"], "controller.mapping"),
         (["controllers.ppo_1s_10k.algorithm=dqn"], "controller.algorithm"),
-        (["+controllers.dwa.speed=3"], "override \\+controllers.dwa.speed"),
+        (
+            ["+controllers.dwa.speed=3"],
+            "controllers.dwa.speed: not a parameter of controller 'dwa'",
+        ),
     ],
 )
 def test_bad_leaderboard_configs_are_one_line_errors(
