@@ -14,7 +14,7 @@ from typing import Any
 from mkdocs.structure.files import File, Files
 
 ROOT = Path(__file__).resolve().parents[1]
-FIGURES = ("results/paper", "results/pybullet")
+FIGURES = ("results/paper", "results/pybullet", "results/compare")
 SUFFIXES = (".png", ".svg", ".gif")
 
 

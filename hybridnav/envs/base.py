@@ -27,7 +27,9 @@ class RobotEnv(gym.Env[ObsArray, ObsArray]):
     """The configured robot and backend behind a gymnasium API with the shared spaces.
 
     Args:
-        world, sim, overrides: what :func:`~hybridnav.envs.config.compose_run_config` takes.
+        world: what :func:`~hybridnav.envs.config.compose_run_config` takes.
+        sim: the same.
+        overrides: the same.
         alpha_encoding: ``angle`` (α / π) or ``sincos`` (:mod:`hybridnav.envs.spaces`).
         distance_scale_m: the checkpoint distance the observation maps to 1/2.
         render_mode: ``None`` or ``"rgb_array"``.

@@ -589,14 +589,21 @@ class BatchedReachingEnv(gym.vector.VectorEnv[ObsArray, ObsArray, Any]):
 
     Args:
         num_envs: robots.
-        world, sim, overrides: as for ``ReachingEnv``; only the kinematic backend is supported.
+        world: as for ``ReachingEnv``.
+        sim: as for ``ReachingEnv``; only the kinematic backend is supported.
+        overrides: as for ``ReachingEnv``.
         step_ms: how long each action is held; default ``runtime.reach_period_ms`` (1024 ms).
         step_cap: a target ends after this many steps.
         target_disc_radius_m: targets are uniform over a disc of this radius about the origin.
-        stop_rule, stop_radius_m, stop_speed_mps: the protocol's stop rule and rest speed.
-        progress_reward_per_m, time_penalty, rest_penalty_per_m: the reward's terms.
+        stop_rule: as for ``ReachingEnv``.
+        stop_radius_m: as for ``ReachingEnv``.
+        stop_speed_mps: as for ``ReachingEnv``.
+        progress_reward_per_m: as for ``ReachingEnv``.
+        time_penalty: as for ``ReachingEnv``.
+        rest_penalty_per_m: as for ``ReachingEnv``.
         success_tolerance_m: an episode is a success if its epsilon_i is below this.
-        alpha_encoding, distance_scale_m: the observation's (:mod:`hybridnav.envs.spaces`).
+        alpha_encoding: the observation's (:mod:`hybridnav.envs.spaces`).
+        distance_scale_m: the observation's.
         epsilons_m: the epsilons P and T are reported for.
         record_outcomes: keep every ended target's outcome for :meth:`outcomes` (about 300
             bytes a target; :meth:`clear_outcomes` drops them).

@@ -140,17 +140,24 @@ class ReachingEnv(RobotEnv):
 
     Args:
         world: an obstacle-free world (default ``open_field``, the protocol's).
-        sim, overrides: as for :class:`~hybridnav.envs.navigation.NavigationEnv`.
+        sim: as for :class:`~hybridnav.envs.navigation.NavigationEnv`.
+        overrides: as for ``NavigationEnv``.
         targets_per_episode: targets given in turn before the episode ends (the protocol's
             test: 50).
         target_disc_radius_m: targets are uniform over a disc of this radius about the origin.
         step_ms: how long each action is held; default ``runtime.reach_period_ms`` (1024 ms).
         step_cap: a target ends after this many steps (the protocol's ``test_step_cap``).
-        stop_rule, stop_radius_m, stop_speed_mps: the protocol's stop rule and rest speed.
+        stop_rule: the protocol's stop rule (``coast`` or ``radius``).
+        stop_radius_m: the stop rule's radius.
+        stop_speed_mps: the robot is at rest once told, and both wheels are, slower than this.
         epsilons_m: the epsilons P and T are reported for.
-        progress_reward_per_m, time_penalty, rest_penalty_per_m: the reward's terms.
+        progress_reward_per_m: reward per metre the distance to the target shrinks.
+        time_penalty: subtracted at every step.
+        rest_penalty_per_m: subtracted per metre of epsilon_i when a target ends.
         success_tolerance_m: an episode is a success if every target's epsilon_i is below this.
-        alpha_encoding, distance_scale_m, render_mode: as for ``NavigationEnv``.
+        alpha_encoding: as for ``NavigationEnv``.
+        distance_scale_m: as for ``NavigationEnv``.
+        render_mode: as for ``NavigationEnv``.
     """
 
     def __init__(

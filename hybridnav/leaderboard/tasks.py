@@ -42,7 +42,8 @@ class TaskSpec:
             seeds each world runs with.
         targets: reaching: targets per trial (the protocol's 50).
         worlds: navigation: world names (``scenarios``) or the suite's name (``suite``).
-        first, count: ``suite``: which of the suite's worlds.
+        first: ``suite``: the first of the suite's worlds.
+        count: ``suite``: how many of its worlds (0: all).
     """
 
     name: str
