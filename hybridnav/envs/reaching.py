@@ -37,7 +37,7 @@ from hybridnav.envs.spaces import AlphaEncoding, ObsArray
 from hybridnav.errors import HybridNavError, check_number
 from hybridnav.robot.sensing import sense_checkpoint
 from hybridnav.signals import STOP, FloatArray, Observation, Pose, SensoryInput
-from hybridnav.trials.assessment import ReachingMetrics, TargetOutcomes
+from hybridnav.trials.assessment import ApproachTracker, ReachingMetrics, TargetOutcomes
 from hybridnav.trials.protocol import (
     DEFAULT_EPSILONS_M,
     STOP_RULES,
@@ -92,31 +92,34 @@ def check_reaching_rules(
     return eps
 
 
+MAX_TARGETS = 10_000
+"""The most targets one episode takes (``options["targets"]``)."""
+
+
+def _targets_option(value: Any) -> FloatArray:
+    """``options["targets"]``: up to :data:`MAX_TARGETS` finite points ``[x, y]``, as a
+    ``(k, 2)`` array, named if they are not."""
+    try:
+        flat = np.asarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        flat = np.empty(0)
+    if not 0 < flat.size <= 2 * MAX_TARGETS or flat.size % 2 or not np.all(np.isfinite(flat)):
+        raise HybridNavError(
+            f"options['targets']: expected 1 to {MAX_TARGETS} finite points [x, y], got {value!r}"
+        )
+    return flat.reshape(-1, 2)
+
+
 @dataclass(slots=True)
 class _Target:
-    """One target's approach, tracked every avoidance period as the protocol's test does."""
+    """One target: its approach, tracked every avoidance period as the protocol's test does,
+    the steps commanded toward it and the path driven."""
 
     xy_m: FloatArray
     leg_m: float
-    epsilons_m: FloatArray
-    start_m: float
-    chunks: int = 0
+    approach: ApproachTracker
     ticks: int = 0
     path_m: float = 0.0
-    best_m: float = math.inf
-    first_steps: FloatArray = field(default_factory=lambda: np.empty(0))
-
-    def __post_init__(self) -> None:
-        self.best_m = self.start_m
-        self.first_steps = np.where(self.start_m < self.epsilons_m, 0.0, np.inf)
-
-    def track(self, distance_m: float, moved_m: float, chunks_per_step: int) -> None:
-        self.chunks += 1
-        self.path_m += moved_m
-        if distance_m < self.best_m:
-            self.best_m = distance_m
-            newly = (distance_m < self.epsilons_m) & np.isinf(self.first_steps)
-            self.first_steps[newly] = self.chunks / chunks_per_step
 
 
 @dataclass(slots=True)
@@ -240,13 +243,8 @@ class ReachingEnv(RobotEnv):
         super().reset(seed=seed)
         options = dict(options or {})
         reject_unknown_options(options, RESET_OPTIONS)
-        if "targets" in options:
-            raw = np.asarray(options["targets"], dtype=np.float64)
-            targets = as_array(raw, "targets", *range(2, 2 * 10_000 + 1, 2)).reshape(-1, 2)
-        else:
-            targets = disc_targets(
-                self.np_random, self.targets_per_episode, self.target_disc_radius_m
-            )
+        given = "targets" in options
+        targets = _targets_option(options["targets"]) if given else self._draw_targets()
         start = ORIGIN
         if "start" in options:
             xy = as_array(options["start"], "start", 2, 3)
@@ -260,31 +258,28 @@ class ReachingEnv(RobotEnv):
             raise HybridNavError(f"options: {err}") from err
         sim_rng, self._sense_rng = self.np_random.spawn(2)
         obs = self.sim.reset(world, self.robot, start, sim_rng)
-        ep = _Episode(obs, targets)
-        self._episode = ep
-        self._begin(ep, np.asarray(start.xy_m, dtype=np.float64))
         for draw in range(REDRAWS + 1):
+            ep = _Episode(obs, targets)
+            self._episode = ep
+            self._begin(ep, np.asarray(start.xy_m, dtype=np.float64))
             if not ep.over:
-                break
+                return self._encode(ep.obs, ep.u_p), self._info(ep, ended=None, contact=False)
             # every target ended before a step (each within the stop radius of the start):
             # an episode must begin with something to do
-            if "targets" in options:
+            if given:
                 raise HybridNavError(
                     "options['targets']: the stop rule ends every target at the start; "
                     "give one farther than stop_radius_m"
                 )
-            if draw == REDRAWS:
-                raise HybridNavError(
-                    f"target_disc_radius_m: {REDRAWS} draws of targets all ended at the start "
-                    "(the disc lies within the stop radius)"
-                )
-            targets = disc_targets(
-                self.np_random, self.targets_per_episode, self.target_disc_radius_m
-            )
-            ep = _Episode(obs, targets)
-            self._episode = ep
-            self._begin(ep, np.asarray(start.xy_m, dtype=np.float64))
-        return self._encode(ep.obs, ep.u_p), self._info(ep, ended=None, contact=False)
+            if draw < REDRAWS:
+                targets = self._draw_targets()
+        raise HybridNavError(
+            f"target_disc_radius_m: {REDRAWS} draws of targets all ended at the start "
+            "(the disc lies within the stop radius)"
+        )
+
+    def _draw_targets(self) -> FloatArray:
+        return disc_targets(self.np_random, self.targets_per_episode, self.target_disc_radius_m)
 
     def step(
         self, action: npt.NDArray[Any]
@@ -348,12 +343,10 @@ class ReachingEnv(RobotEnv):
         """Give target ``ep.index``; end it at once while the stop rule already holds."""
         while ep.index < len(ep.targets_m):
             xy = ep.targets_m[ep.index]
-            ep.target = _Target(
-                xy_m=xy,
-                leg_m=float(np.hypot(*(xy - previous_m))),
-                epsilons_m=self.epsilons_m,
-                start_m=self._distance_m(ep, xy),
+            approach = ApproachTracker(
+                self._distance_m(ep, xy), self.epsilons_m, self.chunks_per_tick
             )
+            ep.target = _Target(xy, float(np.hypot(*(xy - previous_m))), approach)
             self._sense(ep)
             if not self._stop_fires(ep):
                 return
@@ -401,8 +394,8 @@ class ReachingEnv(RobotEnv):
             ep.obs = self.sim.advance(self.chunk_ms, command)
             contact |= ep.obs.contact
             after = ep.obs.pose
-            moved = math.hypot(after.x_m - before.x_m, after.y_m - before.y_m)
-            ep.target.track(self._distance_m(ep), moved, self.chunks_per_tick)
+            ep.target.path_m += math.hypot(after.x_m - before.x_m, after.y_m - before.y_m)
+            ep.target.approach.track(self._distance_m(ep))
         return contact
 
     def _end(self, ep: _Episode, capped: bool) -> float:
@@ -418,8 +411,8 @@ class ReachingEnv(RobotEnv):
         ep.done.append(
             (
                 final_m,
-                target.best_m,
-                target.first_steps.copy(),
+                target.approach.best_m,
+                target.approach.first_steps.copy(),
                 target.ticks,
                 capped,
                 target.leg_m,

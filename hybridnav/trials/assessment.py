@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -43,6 +43,37 @@ class TargetOutcomes:
             capped=np.empty(n),
             legs_m=np.empty(n),
         )
+
+
+@dataclass(slots=True)
+class ApproachTracker:
+    """One target's closest approach and first time within each epsilon, from the distances
+    a test measures every avoidance period (``first_steps`` in reach ticks, Eq. 12).
+
+    Attributes:
+        best_m: the closest approach so far (at first, the distance at the start).
+        epsilons_m: the epsilons tracked.
+        chunks_per_step: avoidance periods per reach tick.
+        chunks: avoidance periods tracked.
+        first_steps: the first time within each epsilon [ticks]; inf while never.
+    """
+
+    best_m: float
+    epsilons_m: FloatArray
+    chunks_per_step: int
+    chunks: int = 0
+    first_steps: FloatArray = field(default_factory=lambda: np.empty(0))
+
+    def __post_init__(self) -> None:
+        self.first_steps = np.where(self.best_m < self.epsilons_m, 0.0, np.inf)
+
+    def track(self, distance_m: float) -> None:
+        """One more avoidance period, ending ``distance_m`` from the target."""
+        self.chunks += 1
+        if distance_m < self.best_m:
+            self.best_m = distance_m
+            newly = (distance_m < self.epsilons_m) & np.isinf(self.first_steps)
+            self.first_steps[newly] = self.chunks / self.chunks_per_step
 
 
 @dataclass(frozen=True, slots=True)

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, NoReturn
 
 import numpy as np
@@ -40,11 +40,12 @@ from hybridnav.runtime.rules import RuntimeSettings
 from hybridnav.runtime.scheduler import RunResult, Runtime, RuntimeRun
 from hybridnav.signals import STOP, Observation, Pose, WheelSpeeds
 from hybridnav.trials.arena import Arena
-from hybridnav.trials.assessment import ReachingMetrics, TargetOutcomes
+from hybridnav.trials.assessment import ApproachTracker, ReachingMetrics, TargetOutcomes
 from hybridnav.trials.protocol import (
     ProtocolSettings,
     TargetSequence,
     TrialStreams,
+    oracle_command,
     stop_rule_fires,
     training_targets,
     trial_test_inputs,
@@ -286,6 +287,10 @@ class BackendEngine:
             self._sim.close()
 
 
+def _distance_m(target: np.ndarray, pose: Pose) -> float:
+    return float(np.hypot(*(target - pose.xy_m)))
+
+
 def run_test_on_backend(
     model: EkmModel,
     where: OnBackend,
@@ -294,20 +299,17 @@ def run_test_on_backend(
     reacher: str = "ekm",
 ) -> TargetOutcomes:
     """One §3.1 test of ``model`` (or an oracle) on a fresh backend, learning off."""
-    from hybridnav.trials import _kernel as kernel
-
     targets, motor_rng, sense = trial_test_inputs(protocol, streams)
     arena, eps = where.arena, np.array(protocol.epsilons_m)
     out = TargetOutcomes.empty(len(targets), len(eps))
     reach_ms = arena.chunks_per_step * arena.chunk_ms
-    state = np.zeros(kernel.N_STATE)
     sim = where.backend()
     try:
         obs = sim.reset(where.world, where.robot, ORIGIN, motor_rng)
         row = 0
         previous = np.zeros(2)
         for i, target in enumerate(targets):
-            tracker = _Tracker(target, obs.pose, eps, arena.chunks_per_step)
+            tracker = ApproachTracker(_distance_m(target, obs.pose), eps, arena.chunks_per_step)
             out.legs_m[i] = float(np.hypot(*(target - previous)))
             previous = target
             n_ticks, capped = 0, False
@@ -334,10 +336,8 @@ def run_test_on_backend(
                 if reacher == "ekm":
                     command = model.command(u_p)
                 else:
-                    state[[kernel.S_X, kernel.S_Y, kernel.S_HEADING]] = pose.as_array()
-                    state[[kernel.S_LEFT, kernel.S_RIGHT]] = obs.wheels.as_array()
-                    left, right = kernel.oracle_command(
-                        state,
+                    left, right = oracle_command(
+                        obs.wheels.as_array(),
                         body_x,
                         body_y,
                         arena.robot,
@@ -346,11 +346,11 @@ def run_test_on_backend(
                         protocol.oracle_grid,
                         reacher == "oracle_forward",
                     )
-                    command = WheelSpeeds(float(left), float(right))
+                    command = WheelSpeeds(left, right)
                 n_ticks += 1
                 for _ in range(arena.chunks_per_step):
                     obs = sim.advance(arena.chunk_ms, command)
-                    tracker.track(obs.pose)
+                    tracker.track(_distance_m(target, obs.pose))
             for _ in range(_COAST_CHUNKS):
                 if (
                     max(abs(obs.wheels.left_mps), abs(obs.wheels.right_mps))
@@ -358,7 +358,7 @@ def run_test_on_backend(
                 ):
                     break
                 obs = sim.advance(arena.chunk_ms, STOP)
-                tracker.track(obs.pose)
+                tracker.track(_distance_m(target, obs.pose))
             out.final_m[i] = float(np.hypot(*(target - obs.pose.xy_m)))
             out.closest_m[i] = tracker.best_m
             out.first_steps[i] = tracker.first_steps
@@ -367,28 +367,3 @@ def run_test_on_backend(
     finally:
         sim.close()
     return out
-
-
-@dataclass(slots=True)
-class _Tracker:
-    """Closest approach and first time within each epsilon, checked every avoidance period."""
-
-    target: np.ndarray
-    start: Pose
-    epsilons_m: np.ndarray
-    chunks_per_step: int
-    chunks: int = 0
-    best_m: float = math.inf
-    first_steps: np.ndarray = field(default_factory=lambda: np.empty(0))
-
-    def __post_init__(self) -> None:
-        self.best_m = float(np.hypot(*(self.target - self.start.xy_m)))
-        self.first_steps = np.where(self.best_m < self.epsilons_m, 0.0, np.inf)
-
-    def track(self, pose: Pose) -> None:
-        self.chunks += 1
-        d = float(np.hypot(*(self.target - pose.xy_m)))
-        if d < self.best_m:
-            self.best_m = d
-            newly = (d < self.epsilons_m) & np.isinf(self.first_steps)
-            self.first_steps[newly] = self.chunks / self.chunks_per_step
