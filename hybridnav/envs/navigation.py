@@ -90,6 +90,14 @@ def free_points(
     return np.asarray(points[free])
 
 
+def _moved(world: World, name: str, start: Pose | None, goal_m: Any) -> World:
+    """:func:`with_start_goal`, its message naming the reset option ``name``."""
+    try:
+        return with_start_goal(world, start, goal_m)
+    except HybridNavError as err:
+        raise HybridNavError(f"options[{name!r}]: {err}") from err
+
+
 @dataclass(slots=True)
 class _Episode:
     """What changes during an episode (the env's other attributes are fixed at construction)."""
@@ -262,36 +270,34 @@ class NavigationEnv(RobotEnv):
         return self._worlds[key]
 
     def _placed(self, world: World, start: Any, goal: Any) -> World:
-        pose = None
+        """``world`` with the start and goal given (each checked, and named if bad)."""
         if start is not None:
             xy = as_array(start, "start", 2, 3)
             pose = Pose(float(xy[0]), float(xy[1]), float(xy[2]) if len(xy) == 3 else 0.0)
-        goal_m = None if goal is None else as_array(goal, "goal", 2)
-        for name, moved in (("start", pose is not None), ("goal", goal_m is not None)):
-            if moved:
-                try:
-                    with_start_goal(
-                        world, pose if name == "start" else None, goal_m if name == "goal" else None
-                    )
-                except HybridNavError as err:
-                    raise HybridNavError(f"options[{name!r}]: {err}") from err
-        return with_start_goal(world, pose, goal_m)
+            world = _moved(world, "start", pose, None)
+        if goal is not None:
+            world = _moved(world, "goal", None, as_array(goal, "goal", 2))
+        return world
 
     def _random_start_goal(self, world: World, start: Any, goal: Any) -> World:
         """A start and goal drawn from the free space (the ones given are kept), reachable."""
         rng = self.np_random
+        given_start = None if start is None else as_array(start, "start", 2, 3)
+        given_goal = None if goal is None else as_array(goal, "goal", 2)
         for _ in range(RANDOM_ATTEMPTS):
             points = free_points(world, rng, 16, self.robot.radius_m + self.free_clearance_m)
             if len(points) < 2:
                 continue
-            s = points[0] if start is None else as_array(start, "start", 2, 3)[:2]
+            s = points[0] if given_start is None else given_start[:2]
             far = np.hypot(*(points - s).T) >= self.min_goal_distance_m
-            if goal is None and not far.any():
+            if given_goal is None and not far.any():
                 continue
-            g = points[np.argmax(far)] if goal is None else as_array(goal, "goal", 2)
+            g = points[np.argmax(far)] if given_goal is None else given_goal
             heading = float(rng.uniform(-math.pi, math.pi))
-            given = None if start is None else as_array(start, "start", 2, 3)
-            pose_xy = [*s, heading] if given is None or len(given) == 2 else list(given)
+            if given_start is None or len(given_start) == 2:
+                pose_xy = [*s, heading]
+            else:
+                pose_xy = list(given_start)
             placed = self._placed(world, pose_xy, g)
             plan = self.runtime.planner.plan(placed, placed.start, placed.goal_m)
             if len(plan):
