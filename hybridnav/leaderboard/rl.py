@@ -89,7 +89,6 @@ def train(
     Returns:
         The model and its metadata (also written beside it as ``path`` with ``.json``).
     """
-    import gymnasium as gym
     import torch
     from stable_baselines3.common.env_util import make_vec_env
 
@@ -102,7 +101,7 @@ def train(
     n_envs = int(options.get("n_envs", 1) or 1)
     env_kwargs = dict(options.get("env_kwargs") or {})
     envs = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs)
-    step_ms = int(gym.make(env_id, **env_kwargs).unwrapped.step_ms)  # type: ignore[attr-defined]
+    step_ms = int(envs.get_attr("step_ms")[0])  # the env's own step, its default or step_ms=
     cls = _algorithm(algorithm)
     model = cls(
         "MlpPolicy",
