@@ -13,8 +13,9 @@ trained on navigation) drives alone.
 
 from __future__ import annotations
 
+import json
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -83,26 +84,32 @@ class Controller(Protocol):
         ...
 
 
-class _Stateless:
-    """A plain function of the observation as a :class:`Policy`."""
-
-    def __init__(self, fn: Any) -> None:
-        self.fn = fn
-
-    def __call__(self, observation: Any) -> Any:
-        return self.fn(observation)
-
-    def reset(self) -> None:
-        reset = getattr(self.fn, "reset", None)
-        if reset is not None:
-            reset()
-
-
-def _module(env: Any, reacher: Any) -> Policy:
-    """``reacher`` as Fig. 1's target-reaching module in ``env`` (alone in the reaching env)."""
+def _module(env: Any, reacher: Any, reach_period_ms: int | None = None) -> Policy:
+    """``reacher`` as Fig. 1's target-reaching module in ``env`` (alone in the reaching env),
+    acting every ``reach_period_ms`` (default: the runtime's reach period)."""
     from hybridnav.envs.policy import hybrid_policy
 
-    return hybrid_policy(env, reacher)
+    return hybrid_policy(env, reacher, reach_period_ms=reach_period_ms)
+
+
+def _trained_by(model: Any, cfg: Any) -> bool:
+    """Whether a kept model was trained as ``cfg`` would train it: the same seed, protocol
+    (the number of worker processes aside) and EKM settings, as a kept RL policy must match
+    its recipe."""
+    from hybridnav.app.training import build_ekm_settings, build_protocol
+
+    def plain(value: Any) -> Any:
+        return json.loads(json.dumps(value))
+
+    protocol = plain(asdict(build_protocol(cfg)))
+    found = plain(json.loads(str(model.attrs.get("protocol_json", "{}"))))
+    for p in (protocol, found):
+        p.pop("workers", None)
+    return (
+        int(model.attrs.get("seed", -1)) == int(cfg.seed)
+        and found == protocol
+        and plain(model.settings.as_dict()) == plain(build_ekm_settings(cfg).as_dict())
+    )
 
 
 @controllers.register("ekm")
@@ -127,16 +134,13 @@ class EkmController:
     def prepare(self, context: Context) -> Preparation:
         from hybridnav.app.config import compose
         from hybridnav.app.training import train
+        from hybridnav.io.ekm_file import read_model
 
         if self.model is not None:
             self.model_path = Path(self.model)
-            return self._experience(self.model_path, f"model {self.model}", 0.0)
+            return self._experience(read_model(self.model_path), f"model {self.model}", 0.0)
         out = context.models_dir / f"ekm_{self.mapping}"
         path = out / "ekm.h5"
-        if path.is_file() and not context.retrain:
-            self.model_path = path
-            return self._experience(path, f"kept model {out.name}/ekm.h5", 0.0)
-        started = time.perf_counter()
         reacher = "ekm" if self.mapping == "indirect" else "ekm_direct"
         cfg = compose(
             "train",
@@ -148,15 +152,20 @@ class EkmController:
                 f"paths.output_dir={out}",
             ],
         )
+        if path.is_file() and not context.retrain:
+            kept = read_model(path)
+            if _trained_by(kept, cfg):
+                self.model_path = path
+                return self._experience(kept, f"kept model {out.name}/ekm.h5", 0.0)
+        started = time.perf_counter()
         self.model_path = Path(train(cfg))  # the model file it wrote
-        return self._experience(self.model_path, "trained here", time.perf_counter() - started)
+        return self._experience(
+            read_model(self.model_path), "trained here", time.perf_counter() - started
+        )
 
     @staticmethod
-    def _experience(path: Path, source: str, wall_s: float) -> Preparation:
+    def _experience(model: Any, source: str, wall_s: float) -> Preparation:
         """Every trial's training ticks count: the best trial is chosen after all trained."""
-        from hybridnav.io.ekm_file import read_model
-
-        model = read_model(path)
         steps = int(model.attrs["n_trials"]) * int(model.attrs["training_steps"])
         return Preparation(steps * REACH_PERIOD_S / 3600.0, wall_s, source)
 
@@ -299,10 +308,7 @@ class RlController:
         if self._model is None:
             raise RuntimeError("prepare() first")
         act = RlPolicy(self._model)
-        period_ms = self.env_kwargs.get("step_ms")
         if self.navigates:
-            return _Stateless(act)
+            return act
         # Fig. 1's reacher (alone in the reaching env), acting at the period it learned at
-        from hybridnav.envs.policy import hybrid_policy
-
-        return hybrid_policy(env, act, reach_period_ms=period_ms)
+        return _module(env, act, self.period_ms)

@@ -126,3 +126,19 @@ def test_task_specs_follow_the_config() -> None:
     assert specs[0].episodes == 5
     assert specs[0].targets == 50
     assert specs[2].count == 50
+
+
+def test_a_kept_ekm_trained_otherwise_is_trained_again(
+    smoke_board: tuple[Path, dict[str, Any]],
+) -> None:
+    out, _ = smoke_board
+    kept = out / "models" / "ekm_direct" / "ekm.h5"
+    before = kept.read_bytes()
+    cfg = compose(
+        "compare",
+        ["leaderboard=smoke", f"out_dir={out}", "run=[ekm_direct]", "tasks=[reaching]", "seed=1"],
+    )
+    compare(cfg)
+    (row,) = json.loads((out / "results.json").read_text())["rows"]
+    assert row["training_source"] == "trained here"  # seed 0's model is not seed 1's
+    assert kept.read_bytes() != before
