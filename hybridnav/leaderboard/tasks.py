@@ -67,18 +67,20 @@ def _reaching(task: TaskSpec, controller: Controller, seed: int) -> list[dict[st
 
     protocol = ProtocolSettings(test_targets=task.targets)
     # each controller acts at its own period, and each target starts on one of its ticks: a
-    # reacher's is the reach period, a navigating controller's the avoidance period
-    probe = ReachingEnv(targets_per_episode=task.targets)
-    settings = probe.settings
-    probe.close()
+    # reacher's is the reach period (the env's default step), a navigating controller's the
+    # avoidance period; the step cap is the protocol's 50 ticks whatever the step
+    env = ReachingEnv(targets_per_episode=task.targets, step_cap=protocol.test_step_cap)
+    settings = env.settings
     step_ms = controller.period_ms or (
         settings.avoid_period_ms if controller.navigates else settings.reach_period_ms
     )
-    env = ReachingEnv(
-        targets_per_episode=task.targets,
-        step_ms=step_ms,
-        step_cap=protocol.test_step_cap * settings.reach_period_ms // step_ms,
-    )
+    if step_ms != env.step_ms:
+        env.close()
+        env = ReachingEnv(
+            targets_per_episode=task.targets,
+            step_ms=step_ms,
+            step_cap=protocol.test_step_cap * settings.reach_period_ms // step_ms,
+        )
     records = []
     try:
         for trial in range(task.episodes):
